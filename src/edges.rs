@@ -1,0 +1,321 @@
+//! Stage 3, detect edges: build welded edge topology and find the feature
+//! edges, where the angle between two faces' normals exceeds a threshold.
+//!
+//! Conventions (the annotation schema relies on them):
+//! - a manifold edge has exactly two faces; A is the one with the lower mesh
+//!   triangle index, B the other;
+//! - the edge is oriented P0 → P1 so that, with T = (P1 − P0)/|P1 − P0|,
+//!   U = nA and W = T × U, the normal of face B is nB = cos θ·U + sin θ·W
+//!   with θ = acos(nA·nB) ∈ (0, π): the fillet's normals sweep φ ∈ [0, θ]
+//!   (docs: physics.md §1);
+//! - convex means face B falls away below face A's plane (a ridge), concave
+//!   means it rises above it (a valley, a cove once filleted).
+
+use glam::{DVec3, Vec3};
+
+/// "No neighbour" in [`Topology::neighbours`].
+pub const NONE: u32 = u32::MAX;
+
+/// Options for edge detection.
+#[derive(Clone, Debug)]
+pub struct DetectOptions {
+    /// An edge is a feature when the angle between its faces' normals is
+    /// strictly greater than this, in degrees. Default 30°, the default of
+    /// Blender's Bevel modifier and of Select Sharp Edges.
+    pub angle_deg: f64,
+    /// Welded triangles whose height is below this (mesh units) are
+    /// degenerate: ignored for normals and topology.
+    pub degenerate_height: f64,
+}
+
+impl Default for DetectOptions {
+    fn default() -> Self {
+        DetectOptions {
+            angle_deg: 30.0,
+            degenerate_height: 0.0,
+        }
+    }
+}
+
+/// Convex or concave.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EdgeKind {
+    Convex,
+    Concave,
+}
+
+/// A feature edge between two faces, in the oriented frame described in the
+/// module documentation.
+#[derive(Clone, Debug)]
+pub struct FeatureEdge {
+    /// Welded vertex ids of P0 and P1.
+    pub vertices: [u32; 2],
+    /// Mesh triangle indices of faces A and B.
+    pub faces: [u32; 2],
+    /// Which side of each face's triangle the edge is (0: v0v1, 1: v1v2, 2: v2v0).
+    pub slots: [u8; 2],
+    /// Unit outward normals of A and B (B flipped when the winding of the
+    /// two faces disagrees).
+    pub normal_a: Vec3,
+    pub normal_b: Vec3,
+    /// Turning angle θ = acos(nA·nB), radians.
+    pub angle: f64,
+    pub kind: EdgeKind,
+    /// The two faces traverse the edge in the same direction: their normals
+    /// disagree, so B's was flipped and the convexity is a guess.
+    pub inconsistent_winding: bool,
+}
+
+/// Counts by edge kind for one mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EdgeCounts {
+    pub convex: usize,
+    pub concave: usize,
+    /// Edges with exactly one face.
+    pub boundary: usize,
+    /// Edges with more than two faces: skipped, never filleted.
+    pub non_manifold: usize,
+    /// Manifold edges below the angle threshold (including planar diagonals).
+    pub smooth: usize,
+    /// Triangles ignored because they are degenerate after welding.
+    pub degenerate_triangles: usize,
+    /// Feature edges whose faces disagree on orientation.
+    pub inconsistent_winding: usize,
+}
+
+impl EdgeCounts {
+    pub fn add(&mut self, other: &EdgeCounts) {
+        self.convex += other.convex;
+        self.concave += other.concave;
+        self.boundary += other.boundary;
+        self.non_manifold += other.non_manifold;
+        self.smooth += other.smooth;
+        self.degenerate_triangles += other.degenerate_triangles;
+        self.inconsistent_winding += other.inconsistent_winding;
+    }
+}
+
+/// Welded triangle topology of one mesh.
+#[derive(Clone, Debug, Default)]
+pub struct Topology {
+    /// Welded positions.
+    pub positions: Vec<Vec3>,
+    /// Triangles in welded vertex ids, in mesh triangle order.
+    pub triangles: Vec<[u32; 3]>,
+    /// Unit face normals (zero for degenerate triangles).
+    pub normals: Vec<DVec3>,
+    /// Per triangle and side (slot s joins corners s and s+1): the
+    /// neighbouring triangle across it when the edge is manifold, else NONE.
+    pub neighbours: Vec<[u32; 3]>,
+    /// Per triangle and side: true when that edge is a feature edge.
+    pub is_feature: Vec<[bool; 3]>,
+}
+
+/// Feature edges and topology of one mesh.
+#[derive(Clone, Debug, Default)]
+pub struct Detected {
+    pub topology: Topology,
+    pub edges: Vec<FeatureEdge>,
+    pub counts: EdgeCounts,
+}
+
+/// Unit normal of triangle `t`, or `None` when its height is at or below
+/// `min_height` (or its area is zero to rounding).
+fn face_normal(p: [DVec3; 3], min_height: f64) -> Option<DVec3> {
+    let cross = (p[1] - p[0]).cross(p[2] - p[0]);
+    let twice_area = cross.length();
+    let longest = (p[1] - p[0])
+        .length_squared()
+        .max((p[2] - p[1]).length_squared())
+        .max((p[0] - p[2]).length_squared())
+        .sqrt();
+    // Height over the longest side = 2·area / longest.
+    if twice_area <= 1e-12 * longest * longest || twice_area <= min_height * longest {
+        return None;
+    }
+    Some(cross / twice_area)
+}
+
+/// Detect the feature edges of a welded mesh.
+///
+/// `positions` are the welded positions and `triangles` index them (mesh
+/// triangle order). Triangles with a repeated vertex or below the
+/// degenerate height are left out of the topology. Runs in O(n log n) for n
+/// triangles (one sort of the 3n half-edges).
+pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOptions) -> Detected {
+    let n = triangles.len();
+    let mut counts = EdgeCounts::default();
+    let pos = |i: u32| positions[i as usize].as_dvec3();
+    let normals: Vec<DVec3> = triangles
+        .iter()
+        .map(|t| {
+            if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
+                return DVec3::ZERO;
+            }
+            face_normal([pos(t[0]), pos(t[1]), pos(t[2])], options.degenerate_height)
+                .unwrap_or(DVec3::ZERO)
+        })
+        .collect();
+    counts.degenerate_triangles = normals.iter().filter(|n| **n == DVec3::ZERO).count();
+
+    // Half-edges packed as (min << 32 | max) << 32 | (3·face + slot); one
+    // sort groups the faces of every undirected edge, in face order.
+    let mut half: Vec<u128> = Vec::with_capacity(3 * n);
+    for (f, t) in triangles.iter().enumerate() {
+        if normals[f] == DVec3::ZERO {
+            continue;
+        }
+        for s in 0..3 {
+            let (a, b) = (t[s], t[(s + 1) % 3]);
+            let key = ((a.min(b) as u128) << 32) | b.max(a) as u128;
+            half.push((key << 64) | (3 * f + s) as u128);
+        }
+    }
+    half.sort_unstable();
+
+    let mut neighbours = vec![[NONE; 3]; n];
+    let mut is_feature = vec![[false; 3]; n];
+    let threshold = options.angle_deg.to_radians();
+    let mut edges = Vec::new();
+    let mut i = 0;
+    while i < half.len() {
+        let key = half[i] >> 64;
+        let mut j = i + 1;
+        while j < half.len() && half[j] >> 64 == key {
+            j += 1;
+        }
+        match j - i {
+            1 => counts.boundary += 1,
+            2 => {
+                let side = |h: u128| {
+                    let v = (h & 0xFFFF_FFFF_FFFF_FFFF) as usize;
+                    (v / 3, v % 3)
+                };
+                let (fa, sa) = side(half[i]);
+                let (fb, sb) = side(half[i + 1]);
+                neighbours[fa][sa] = fb as u32;
+                neighbours[fb][sb] = fa as u32;
+                let ta = triangles[fa];
+                let tb = triangles[fb];
+                // Direction in which A traverses the edge.
+                let (a0, a1) = (ta[sa], ta[(sa + 1) % 3]);
+                let same_direction = tb[sb] == a0;
+                let na = normals[fa];
+                let mut nb = normals[fb];
+                if same_direction {
+                    nb = -nb;
+                }
+                let angle = na.dot(nb).clamp(-1.0, 1.0).acos();
+                if angle > threshold {
+                    is_feature[fa][sa] = true;
+                    is_feature[fb][sb] = true;
+                    // Convexity: where does B's far corner lie relative to A's plane?
+                    let far_b = pos(tb[(sb + 2) % 3]);
+                    let far_a = pos(ta[(sa + 2) % 3]);
+                    let p0 = pos(a0);
+                    let rise = na.dot(far_b - p0) + nb.dot(far_a - p0);
+                    let kind = if rise > 0.0 {
+                        EdgeKind::Concave
+                    } else {
+                        EdgeKind::Convex
+                    };
+                    // Orient so that (T × nA)·nB > 0.
+                    let t = pos(a1) - p0;
+                    let vertices = if t.cross(na).dot(nb) >= 0.0 {
+                        [a0, a1]
+                    } else {
+                        [a1, a0]
+                    };
+                    match kind {
+                        EdgeKind::Convex => counts.convex += 1,
+                        EdgeKind::Concave => counts.concave += 1,
+                    }
+                    if same_direction {
+                        counts.inconsistent_winding += 1;
+                    }
+                    edges.push(FeatureEdge {
+                        vertices,
+                        faces: [fa as u32, fb as u32],
+                        slots: [sa as u8, sb as u8],
+                        normal_a: na.as_vec3(),
+                        normal_b: nb.as_vec3(),
+                        angle,
+                        kind,
+                        inconsistent_winding: same_direction,
+                    });
+                } else {
+                    counts.smooth += 1;
+                }
+            }
+            _ => counts.non_manifold += 1,
+        }
+        i = j;
+    }
+    Detected {
+        topology: Topology {
+            positions,
+            triangles,
+            normals,
+            neighbours,
+            is_feature,
+        },
+        edges,
+        counts,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit cube, 12 outward-wound triangles.
+    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p: Vec<Vec3> = (0..8)
+            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+            .collect();
+        let quads = [
+            [0, 2, 3, 1], // z = 0, normal −z
+            [4, 5, 7, 6], // z = 1
+            [0, 1, 5, 4], // y = 0
+            [2, 6, 7, 3], // y = 1
+            [0, 4, 6, 2], // x = 0
+            [1, 3, 7, 5], // x = 1
+        ];
+        let t = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        (p, t)
+    }
+
+    #[test]
+    fn cube_has_twelve_convex_right_angles() {
+        let (p, t) = cube();
+        let d = detect(p, t, &DetectOptions::default());
+        assert_eq!(d.counts.convex, 12);
+        assert_eq!(
+            d.counts.concave + d.counts.boundary + d.counts.non_manifold,
+            0
+        );
+        assert_eq!(d.counts.smooth, 6, "the six quad diagonals");
+        for e in &d.edges {
+            assert!((e.angle - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+            let p0 = d.topology.positions[e.vertices[0] as usize];
+            let p1 = d.topology.positions[e.vertices[1] as usize];
+            let t = (p1 - p0).normalize();
+            // Frame check: nB = cos θ U + sin θ W, W = T × U.
+            let w = t.cross(e.normal_a);
+            assert!((w - e.normal_b).length() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn flipped_box_reports_concave() {
+        let (p, mut t) = cube();
+        for tri in &mut t {
+            tri.swap(1, 2);
+        }
+        let d = detect(p, t, &DetectOptions::default());
+        assert_eq!(d.counts.concave, 12, "an inside-out box is all valleys");
+    }
+}

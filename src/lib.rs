@@ -1,0 +1,58 @@
+//! edgeflux: analytic fillet highlights for sharp-edged CAD meshes.
+//!
+//! The pipeline, one module per stage:
+//! [`load`] → [`weld`] → [`edges`] (detect) → [`fillet`] (fit radii) →
+//! [`annotate`] → [`write`]; [`stored`] reads an annotation back and
+//! [`inspect`] reports on a file. [`parts`] generates the CAD-like fixture
+//! parts and benchmark meshes.
+#![forbid(unsafe_code)]
+
+pub mod annotate;
+pub mod edges;
+pub mod error;
+pub mod fillet;
+pub mod inspect;
+pub mod load;
+pub mod parts;
+pub mod stored;
+pub mod weld;
+pub mod write;
+
+pub use annotate::{annotate, AnnotateOptions, Annotation, RadiusSpec};
+pub use error::{Error, Result};
+pub use load::{load, ReadOptions};
+
+use std::path::Path;
+
+/// Summary of one `annotate_file` run.
+#[derive(Clone, Debug)]
+pub struct AnnotateSummary {
+    pub annotation: Annotation,
+    pub warnings: Vec<String>,
+}
+
+/// Load `input`, annotate it and write the result to `output`: the library
+/// form of `edgeflux annotate`.
+pub fn annotate_file(
+    input: &Path,
+    output: &Path,
+    read: &ReadOptions,
+    options: &AnnotateOptions,
+    write_options: &write::WriteOptions,
+) -> Result<AnnotateSummary> {
+    options.validate()?;
+    write::container_for(output)?;
+    let loaded = load(input, read)?;
+    let annotation = annotate(&loaded, options)?;
+    let mut warnings = loaded.warnings.clone();
+    warnings.extend(write::write(
+        &loaded.document,
+        &annotation,
+        output,
+        write_options,
+    )?);
+    Ok(AnnotateSummary {
+        annotation,
+        warnings,
+    })
+}

@@ -1,0 +1,241 @@
+//! The `edgeflux` command line: parses arguments into the library's option
+//! structs and prints results. All the work happens in the library.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Args, Parser, Subcommand};
+
+use edgeflux::annotate::{AnnotateOptions, RadiusSpec, DEFAULT_RELATIVE_RADIUS};
+use edgeflux::write::WriteOptions;
+use edgeflux::{Error, ReadOptions};
+
+/// Analytic fillet highlights for sharp-edged CAD meshes.
+///
+/// Real parts have no mathematically sharp edges: every edge is a small
+/// fillet that catches a thin, bright highlight. edgeflux finds the sharp
+/// feature edges of a glTF mesh, gives each a fillet radius, and stores
+/// them in the file so that a renderer can draw the highlights exactly.
+///
+/// Exit codes: 0 success, 1 output could not be written, 2 bad input or
+/// bad options.
+#[derive(Parser, Debug)]
+#[command(
+    name = "edgeflux",
+    version,
+    propagate_version = true,
+    max_term_width = 100
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Detect sharp feature edges and store their fillets in the glTF.
+    ///
+    /// Vertices are welded by position across the mesh's primitives; an
+    /// edge between two faces whose normals differ by more than --angle is a
+    /// feature edge (convex or concave). Each gets a fillet radius: from the
+    /// input's extras ("edgeflux_radius" on a material, mesh or node, in
+    /// mesh units) or else from --radius / --radius-rel, clamped where the
+    /// fillet would not fit on its faces. The result is stored under
+    /// meshes[i].extras.edgeflux_v1, with the per-edge arrays in a binary
+    /// buffer. Everything else in the file is kept.
+    ///
+    /// Example: edgeflux annotate part.glb -o part.annotated.glb --radius 0.5
+    Annotate(AnnotateArgs),
+    /// Print meshes, triangles, edges by kind and radius statistics.
+    ///
+    /// For an annotated file the stored annotation is reported; otherwise
+    /// the edges are computed with the default settings, and the report
+    /// says so.
+    Inspect {
+        /// The .gltf or .glb file.
+        file: PathBuf,
+        /// Print JSON instead of text. Its top-level "edges" object holds
+        /// the whole file's totals: convex, concave, boundary, non_manifold.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        read: ReadArgs,
+    },
+    /// Run the main job on the bundled default scene: write the scene,
+    /// annotate it and report, into ./edgeflux-demo/.
+    Demo {
+        /// Where to write the demo's files.
+        #[arg(long, default_value = "edgeflux-demo")]
+        out: PathBuf,
+    },
+    /// Regenerate the procedural fixture parts (for developers).
+    Fixtures {
+        /// Directory to write the parts into.
+        dir: PathBuf,
+    },
+}
+
+#[derive(Args, Debug)]
+struct ReadArgs {
+    /// Allow buffer URIs that point outside the input's directory (refused
+    /// by default).
+    #[arg(long)]
+    allow_outside: bool,
+}
+
+#[derive(Args, Debug)]
+struct AnnotateArgs {
+    /// Input .gltf or .glb.
+    input: PathBuf,
+    /// Output file; .gltf or .glb, which decides the format.
+    #[arg(short, long, required_unless_present = "in_place")]
+    output: Option<PathBuf>,
+    /// Feature-edge threshold: the angle between face normals above which
+    /// an edge is sharp, in degrees (Blender's Bevel and Select Sharp Edges
+    /// use 30).
+    #[arg(long, default_value_t = 30.0, value_name = "DEG")]
+    angle: f64,
+    /// Fillet radius in mesh units.
+    #[arg(long, value_name = "LEN", conflicts_with = "radius_rel")]
+    radius: Option<f64>,
+    /// Fillet radius as a fraction of each mesh's bounding-box diagonal
+    /// [default: 0.005].
+    #[arg(long, value_name = "F")]
+    radius_rel: Option<f64>,
+    /// Weld tolerance in mesh units [default: 1e-5 × the mesh's
+    /// bounding-box diagonal].
+    #[arg(long, value_name = "TOL")]
+    weld: Option<f64>,
+    /// Write the result over the input (needed when -o names the input, or
+    /// instead of -o).
+    #[arg(long)]
+    in_place: bool,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    quiet: bool,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+fn annotate_options(a: &AnnotateArgs) -> AnnotateOptions {
+    AnnotateOptions {
+        angle_deg: a.angle,
+        radius: match (a.radius, a.radius_rel) {
+            (Some(r), _) => RadiusSpec::Absolute(r),
+            (None, Some(f)) => RadiusSpec::Relative(f),
+            (None, None) => RadiusSpec::Relative(DEFAULT_RELATIVE_RADIUS),
+        },
+        weld: a.weld,
+    }
+}
+
+fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
+fn run_annotate(a: &AnnotateArgs) -> Result<(), Error> {
+    let output = a.output.clone().unwrap_or_else(|| a.input.clone());
+    let started = Instant::now();
+    let summary = edgeflux::annotate_file(
+        &a.input,
+        &output,
+        &ReadOptions {
+            allow_outside_dir: a.read.allow_outside,
+        },
+        &annotate_options(a),
+        &WriteOptions {
+            in_place: a.in_place,
+        },
+    )?;
+    print_warnings(&summary.warnings);
+    if !a.quiet {
+        let c = summary.annotation.counts();
+        let tris: usize = summary.annotation.meshes.iter().map(|m| m.triangles).sum();
+        println!(
+            "{}: {} mesh(es), {tris} triangles: {} convex, {} concave feature edges ({} boundary, {} non-manifold skipped), {} radii clamped; {:.2} s",
+            output.display(),
+            summary.annotation.meshes.len(),
+            c.convex,
+            c.concave,
+            c.boundary,
+            c.non_manifold,
+            summary.annotation.clamped(),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+fn run_inspect(file: &Path, json: bool, read: &ReadArgs) -> Result<(), Error> {
+    let loaded = edgeflux::load(
+        file,
+        &ReadOptions {
+            allow_outside_dir: read.allow_outside,
+        },
+    )?;
+    let report = edgeflux::inspect::inspect(&loaded)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).expect("report serialises")
+        );
+    } else {
+        print_warnings(&report.warnings);
+        print!("{}", edgeflux::inspect::format_report(&report));
+    }
+    Ok(())
+}
+
+fn run_demo(out: &Path) -> Result<(), Error> {
+    let write_err = |source| Error::Write {
+        file: out.to_path_buf(),
+        source,
+    };
+    std::fs::create_dir_all(out).map_err(write_err)?;
+    let scene = out.join("scene.glb");
+    edgeflux::parts::write_scene(&edgeflux::parts::demo_scene(), &scene)?;
+    let annotated = out.join("scene.annotated.glb");
+    let summary = edgeflux::annotate_file(
+        &scene,
+        &annotated,
+        &ReadOptions::default(),
+        &AnnotateOptions::default(),
+        &WriteOptions::default(),
+    )?;
+    print_warnings(&summary.warnings);
+    let loaded = edgeflux::load(&annotated, &ReadOptions::default())?;
+    print!(
+        "{}",
+        edgeflux::inspect::format_report(&edgeflux::inspect::inspect(&loaded)?)
+    );
+    println!("wrote {}", scene.display());
+    println!("wrote {}", annotated.display());
+    Ok(())
+}
+
+fn run_fixtures(dir: &Path) -> Result<(), Error> {
+    for path in edgeflux::parts::write_fixtures(dir)? {
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Annotate(a) => run_annotate(a),
+        Command::Inspect { file, json, read } => run_inspect(file, *json, read),
+        Command::Demo { out } => run_demo(out),
+        Command::Fixtures { dir } => run_fixtures(dir),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! Writing a generated part as a complete glTF scene: the mesh, a material,
+//! a perspective camera that frames it, and KHR_lights_punctual lights.
+
+use std::path::Path;
+
+use glam::{Mat3, Quat, Vec3};
+use serde_json::{json, Value};
+
+use super::PartMesh;
+use crate::error::Result;
+use crate::write::{glb_bytes, write_atomic};
+
+/// A KHR_lights_punctual light. Intensities are in the extension's units:
+/// candela for point and spot lights, lux for directional ones.
+#[derive(Clone, Debug)]
+pub enum Light {
+    Point {
+        position: Vec3,
+        candela: f32,
+    },
+    Spot {
+        position: Vec3,
+        target: Vec3,
+        candela: f32,
+        inner: f32,
+        outer: f32,
+    },
+    Directional {
+        direction: Vec3,
+        lux: f32,
+    },
+}
+
+/// Everything needed to write a part as a scene.
+#[derive(Clone, Debug)]
+pub struct SceneSpec {
+    pub name: String,
+    pub mesh: PartMesh,
+    pub base_color: [f32; 4],
+    pub metallic: f32,
+    pub roughness: f32,
+    /// Direction from the part's centre towards the camera.
+    pub view_direction: Vec3,
+    /// Vertical field of view, radians.
+    pub yfov: f32,
+    /// Lights; empty means the four point lights of the paper's cube figure,
+    /// placed around the camera.
+    pub lights: Vec<Light>,
+    /// Extras for the mesh's node (e.g. `{"edgeflux_radius": 0.01}`).
+    pub node_extras: Option<Value>,
+}
+
+impl SceneSpec {
+    /// A part with the defaults: light grey polished metal, viewed from the
+    /// front-right-top, 40° field of view, the four default lights.
+    pub fn new(name: &str, mesh: PartMesh) -> Self {
+        SceneSpec {
+            name: name.to_string(),
+            mesh,
+            base_color: [0.8, 0.8, 0.8, 1.0],
+            metallic: 1.0,
+            roughness: 0.3,
+            view_direction: Vec3::new(1.0, 0.9, 1.4),
+            yfov: 40f32.to_radians(),
+            lights: Vec::new(),
+            node_extras: None,
+        }
+    }
+}
+
+/// Rotation taking the local −Z axis (glTF's camera and light direction)
+/// to `forward`, keeping local +Y as close to world +Y as possible.
+fn look_rotation(forward: Vec3) -> Quat {
+    let back = -forward.normalize();
+    let up_hint = if back.y.abs() > 0.99 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let right = up_hint.cross(back).normalize();
+    let up = back.cross(right);
+    Quat::from_mat3(&Mat3::from_cols(right, up, back)).normalize()
+}
+
+fn bytes_of(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Write `spec` to `path` (`.glb`, or `.gltf` with a `.bin` beside it).
+pub fn write_scene(spec: &SceneSpec, path: &Path) -> Result<()> {
+    let m = &spec.mesh;
+    let (lo, hi) = crate::weld::bounds(&m.positions).unwrap_or((Vec3::ZERO, Vec3::ONE));
+    let centre = (lo + hi) / 2.0;
+    let radius = (hi - lo).length() / 2.0;
+    let distance = radius / (spec.yfov / 2.0).sin() * 1.05;
+    let dir = spec.view_direction.normalize();
+    let eye = centre + dir * distance;
+
+    let mut bin = bytes_of(
+        &m.positions
+            .iter()
+            .flat_map(|p| p.to_array())
+            .collect::<Vec<_>>(),
+    );
+    let normals_at = bin.len();
+    bin.extend(bytes_of(
+        &m.normals
+            .iter()
+            .flat_map(|p| p.to_array())
+            .collect::<Vec<_>>(),
+    ));
+    let indices_at = bin.len();
+    bin.extend(m.indices.iter().flat_map(|i| i.to_le_bytes()));
+    let n = m.positions.len();
+
+    let lights = if spec.lights.is_empty() {
+        // The paper's cube figure is lit by four point lights; place them
+        // around the viewer: upper left, upper right, low front, behind.
+        let right = Vec3::Y.cross(dir).normalize();
+        let up = dir.cross(right);
+        let d = distance;
+        let candela = 683.0 * 3.0 * d * d / 4.0;
+        vec![
+            Light::Point {
+                position: centre + d * (dir - 0.8 * right + 0.9 * up),
+                candela,
+            },
+            Light::Point {
+                position: centre + d * (dir + 0.9 * right + 0.6 * up),
+                candela,
+            },
+            Light::Point {
+                position: centre + d * (0.8 * dir - 0.6 * up + 0.2 * right),
+                candela: candela * 0.6,
+            },
+            Light::Point {
+                position: centre + d * (-dir + 0.7 * up - 0.5 * right),
+                candela: candela * 0.8,
+            },
+        ]
+    } else {
+        spec.lights.clone()
+    };
+
+    let mut nodes = vec![json!({ "name": spec.name, "mesh": 0 })];
+    if let Some(extras) = &spec.node_extras {
+        nodes[0]["extras"] = extras.clone();
+    }
+    nodes.push(json!({
+        "name": "Camera",
+        "camera": 0,
+        "translation": eye.to_array(),
+        "rotation": look_rotation(centre - eye).to_array(),
+    }));
+    let mut light_defs = Vec::new();
+    for (i, light) in lights.iter().enumerate() {
+        let (def, node) = match *light {
+            Light::Point { position, candela } => (
+                json!({ "type": "point", "intensity": candela, "name": format!("Point {i}") }),
+                json!({ "translation": position.to_array() }),
+            ),
+            Light::Spot {
+                position,
+                target,
+                candela,
+                inner,
+                outer,
+            } => (
+                json!({ "type": "spot", "intensity": candela, "name": format!("Spot {i}"),
+                        "spot": { "innerConeAngle": inner, "outerConeAngle": outer } }),
+                json!({ "translation": position.to_array(), "rotation": look_rotation(target - position).to_array() }),
+            ),
+            Light::Directional { direction, lux } => (
+                json!({ "type": "directional", "intensity": lux, "name": format!("Sun {i}") }),
+                json!({ "rotation": look_rotation(direction).to_array() }),
+            ),
+        };
+        light_defs.push(def);
+        let mut node = node;
+        node["name"] = json!(format!("Light {i}"));
+        node["extensions"] = json!({ "KHR_lights_punctual": { "light": i } });
+        nodes.push(node);
+    }
+    let node_ids: Vec<usize> = (0..nodes.len()).collect();
+    let glb = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("part");
+    let mut buffer = json!({ "byteLength": bin.len() });
+    if !glb {
+        buffer["uri"] = json!(format!("{stem}.bin"));
+    }
+    let doc = json!({
+        "asset": { "version": "2.0", "generator": format!("edgeflux {} parts", env!("CARGO_PKG_VERSION")) },
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": { "KHR_lights_punctual": { "lights": light_defs } },
+        "scene": 0,
+        "scenes": [{ "name": spec.name, "nodes": node_ids }],
+        "nodes": nodes,
+        "cameras": [{ "type": "perspective", "name": "Camera",
+                      "perspective": { "yfov": spec.yfov, "znear": distance * 0.01, "zfar": distance * 10.0,
+                                       "aspectRatio": 4.0 / 3.0 } }],
+        "meshes": [{ "name": spec.name, "primitives": [{
+            "attributes": { "POSITION": 0, "NORMAL": 1 }, "indices": 2, "material": 0 }] }],
+        "materials": [{ "name": format!("{} material", spec.name), "pbrMetallicRoughness": {
+            "baseColorFactor": spec.base_color, "metallicFactor": spec.metallic, "roughnessFactor": spec.roughness } }],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": lo.to_array(), "max": hi.to_array() },
+            { "bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3" },
+            { "bufferView": 2, "componentType": 5125, "count": m.indices.len(), "type": "SCALAR" },
+        ],
+        "bufferViews": [
+            { "buffer": 0, "byteOffset": 0, "byteLength": normals_at, "target": 34962 },
+            { "buffer": 0, "byteOffset": normals_at, "byteLength": indices_at - normals_at, "target": 34962 },
+            { "buffer": 0, "byteOffset": indices_at, "byteLength": bin.len() - indices_at, "target": 34963 },
+        ],
+        "buffers": [buffer],
+    });
+    if glb {
+        write_atomic(path, &glb_bytes(&doc, bin))
+    } else {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        write_atomic(&dir.join(format!("{stem}.bin")), &bin)?;
+        let mut text = serde_json::to_vec_pretty(&doc).expect("JSON serialises");
+        text.push(b'\n');
+        write_atomic(path, &text)
+    }
+}
