@@ -158,98 +158,115 @@ pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOp
         .collect();
     counts.degenerate_triangles = normals.iter().filter(|n| **n == DVec3::ZERO).count();
 
-    // Half-edges packed as (min << 32 | max) << 32 | (3·face + slot); one
-    // sort groups the faces of every undirected edge, in face order.
-    let mut half: Vec<u128> = Vec::with_capacity(3 * n);
+    // Group the half-edges of every undirected edge: a counting sort by
+    // the lower vertex id (CSR buckets), then a small sort of each bucket
+    // by (higher id, 3·face + slot), so faces come in triangle order.
+    let vertex_count = positions.len();
+    let mut start = vec![0u32; vertex_count + 1];
     for (f, t) in triangles.iter().enumerate() {
-        if normals[f] == DVec3::ZERO {
-            continue;
-        }
-        for s in 0..3 {
-            let (a, b) = (t[s], t[(s + 1) % 3]);
-            let key = ((a.min(b) as u128) << 32) | b.max(a) as u128;
-            half.push((key << 64) | (3 * f + s) as u128);
+        if normals[f] != DVec3::ZERO {
+            for s in 0..3 {
+                start[t[s].min(t[(s + 1) % 3]) as usize + 1] += 1;
+            }
         }
     }
-    half.sort_unstable();
+    for v in 0..vertex_count {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut half: Vec<(u32, u32)> = vec![(0, 0); start[vertex_count] as usize];
+    for (f, t) in triangles.iter().enumerate() {
+        if normals[f] != DVec3::ZERO {
+            for s in 0..3 {
+                let (a, b) = (t[s], t[(s + 1) % 3]);
+                let bucket = &mut fill[a.min(b) as usize];
+                half[*bucket as usize] = (a.max(b), (3 * f + s) as u32);
+                *bucket += 1;
+            }
+        }
+    }
+    for v in 0..vertex_count {
+        half[start[v] as usize..start[v + 1] as usize].sort_unstable();
+    }
+    drop(fill);
 
     let mut neighbours = vec![[NONE; 3]; n];
     let mut is_feature = vec![[false; 3]; n];
     let threshold = options.angle_deg.to_radians();
     let mut edges = Vec::new();
-    let mut i = 0;
-    while i < half.len() {
-        let key = half[i] >> 64;
-        let mut j = i + 1;
-        while j < half.len() && half[j] >> 64 == key {
-            j += 1;
-        }
-        match j - i {
-            1 => counts.boundary += 1,
-            2 => {
-                let side = |h: u128| {
-                    let v = (h & 0xFFFF_FFFF_FFFF_FFFF) as usize;
-                    (v / 3, v % 3)
-                };
-                let (fa, sa) = side(half[i]);
-                let (fb, sb) = side(half[i + 1]);
-                neighbours[fa][sa] = fb as u32;
-                neighbours[fb][sb] = fa as u32;
-                let ta = triangles[fa];
-                let tb = triangles[fb];
-                // Direction in which A traverses the edge.
-                let (a0, a1) = (ta[sa], ta[(sa + 1) % 3]);
-                let same_direction = tb[sb] == a0;
-                let na = normals[fa];
-                let mut nb = normals[fb];
-                if same_direction {
-                    nb = -nb;
-                }
-                let angle = na.dot(nb).clamp(-1.0, 1.0).acos();
-                if angle > threshold {
-                    is_feature[fa][sa] = true;
-                    is_feature[fb][sb] = true;
-                    // Convexity: where does B's far corner lie relative to A's plane?
-                    let far_b = pos(tb[(sb + 2) % 3]);
-                    let far_a = pos(ta[(sa + 2) % 3]);
-                    let p0 = pos(a0);
-                    let rise = na.dot(far_b - p0) + nb.dot(far_a - p0);
-                    let kind = if rise > 0.0 {
-                        EdgeKind::Concave
-                    } else {
-                        EdgeKind::Convex
-                    };
-                    // Orient so that (T × nA)·nB > 0.
-                    let t = pos(a1) - p0;
-                    let vertices = if t.cross(na).dot(nb) >= 0.0 {
-                        [a0, a1]
-                    } else {
-                        [a1, a0]
-                    };
-                    match kind {
-                        EdgeKind::Convex => counts.convex += 1,
-                        EdgeKind::Concave => counts.concave += 1,
-                    }
-                    if same_direction {
-                        counts.inconsistent_winding += 1;
-                    }
-                    edges.push(FeatureEdge {
-                        vertices,
-                        faces: [fa as u32, fb as u32],
-                        slots: [sa as u8, sb as u8],
-                        normal_a: na.as_vec3(),
-                        normal_b: nb.as_vec3(),
-                        angle,
-                        kind,
-                        inconsistent_winding: same_direction,
-                    });
-                } else {
-                    counts.smooth += 1;
-                }
+    // Each (bucket, run of equal higher vertex) is one undirected edge.
+    for v in 0..vertex_count {
+        let (lo, hi) = (start[v] as usize, start[v + 1] as usize);
+        let mut i = lo;
+        while i < hi {
+            let mut j = i + 1;
+            while j < hi && half[j].0 == half[i].0 {
+                j += 1;
             }
-            _ => counts.non_manifold += 1,
+            match j - i {
+                1 => counts.boundary += 1,
+                2 => {
+                    let side = |h: (u32, u32)| (h.1 as usize / 3, h.1 as usize % 3);
+                    let (fa, sa) = side(half[i]);
+                    let (fb, sb) = side(half[i + 1]);
+                    neighbours[fa][sa] = fb as u32;
+                    neighbours[fb][sb] = fa as u32;
+                    let ta = triangles[fa];
+                    let tb = triangles[fb];
+                    // Direction in which A traverses the edge.
+                    let (a0, a1) = (ta[sa], ta[(sa + 1) % 3]);
+                    let same_direction = tb[sb] == a0;
+                    let na = normals[fa];
+                    let mut nb = normals[fb];
+                    if same_direction {
+                        nb = -nb;
+                    }
+                    let angle = na.dot(nb).clamp(-1.0, 1.0).acos();
+                    if angle > threshold {
+                        is_feature[fa][sa] = true;
+                        is_feature[fb][sb] = true;
+                        // Convexity: where does B's far corner lie relative to A's plane?
+                        let far_b = pos(tb[(sb + 2) % 3]);
+                        let far_a = pos(ta[(sa + 2) % 3]);
+                        let p0 = pos(a0);
+                        let rise = na.dot(far_b - p0) + nb.dot(far_a - p0);
+                        let kind = if rise > 0.0 {
+                            EdgeKind::Concave
+                        } else {
+                            EdgeKind::Convex
+                        };
+                        // Orient so that (T × nA)·nB > 0.
+                        let t = pos(a1) - p0;
+                        let vertices = if t.cross(na).dot(nb) >= 0.0 {
+                            [a0, a1]
+                        } else {
+                            [a1, a0]
+                        };
+                        match kind {
+                            EdgeKind::Convex => counts.convex += 1,
+                            EdgeKind::Concave => counts.concave += 1,
+                        }
+                        if same_direction {
+                            counts.inconsistent_winding += 1;
+                        }
+                        edges.push(FeatureEdge {
+                            vertices,
+                            faces: [fa as u32, fb as u32],
+                            slots: [sa as u8, sb as u8],
+                            normal_a: na.as_vec3(),
+                            normal_b: nb.as_vec3(),
+                            angle,
+                            kind,
+                            inconsistent_winding: same_direction,
+                        });
+                    } else {
+                        counts.smooth += 1;
+                    }
+                }
+                _ => counts.non_manifold += 1,
+            }
+            i = j;
         }
-        i = j;
     }
     Detected {
         topology: Topology {

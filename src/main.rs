@@ -73,6 +73,10 @@ enum Command {
     Fixtures {
         /// Directory to write the parts into.
         dir: PathBuf,
+        /// Instead, write one benchmark assembly (gears and nuts in one
+        /// mesh) of about this many triangles, as DIR/assembly_N.glb.
+        #[arg(long, value_name = "TRIANGLES")]
+        assembly: Option<usize>,
     },
 }
 
@@ -144,6 +148,7 @@ fn run_annotate(a: &AnnotateArgs) -> Result<(), Error> {
         &output,
         &ReadOptions {
             allow_outside_dir: a.read.allow_outside,
+            normals: false,
         },
         &annotate_options(a),
         &WriteOptions {
@@ -174,6 +179,7 @@ fn run_inspect(file: &Path, json: bool, read: &ReadArgs) -> Result<(), Error> {
         file,
         &ReadOptions {
             allow_outside_dir: read.allow_outside,
+            normals: false,
         },
     )?;
     let report = edgeflux::inspect::inspect(&loaded)?;
@@ -216,7 +222,18 @@ fn run_demo(out: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-fn run_fixtures(dir: &Path) -> Result<(), Error> {
+fn run_fixtures(dir: &Path, assembly: Option<usize>) -> Result<(), Error> {
+    if let Some(n) = assembly {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Write {
+            file: dir.to_path_buf(),
+            source,
+        })?;
+        let path = dir.join(format!("assembly_{n}.glb"));
+        let spec = edgeflux::parts::SceneSpec::new("assembly", edgeflux::parts::assembly(n));
+        edgeflux::parts::write_scene(&spec, &path)?;
+        println!("wrote {}", path.display());
+        return Ok(());
+    }
     for path in edgeflux::parts::write_fixtures(dir)? {
         println!("wrote {}", path.display());
     }
@@ -229,7 +246,7 @@ fn main() -> ExitCode {
         Command::Annotate(a) => run_annotate(a),
         Command::Inspect { file, json, read } => run_inspect(file, *json, read),
         Command::Demo { out } => run_demo(out),
-        Command::Fixtures { dir } => run_fixtures(dir),
+        Command::Fixtures { dir, assembly } => run_fixtures(dir, *assembly),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -36,31 +36,52 @@ pub fn bounds(points: &[Vec3]) -> Option<(Vec3, Vec3)> {
 /// A tolerance of 0 welds only bit-identical positions (with +0 = −0).
 /// The result is deterministic: it depends only on the input order.
 pub fn weld(positions: &[Vec3], tolerance: f64) -> Welded {
-    let mut remap = Vec::with_capacity(positions.len());
-    let mut welded: Vec<Vec3> = Vec::new();
-    if tolerance <= 0.0 {
-        let mut map: FxHashMap<[u32; 3], u32> = FxHashMap::default();
-        map.reserve(positions.len() / 2);
-        for &p in positions {
+    // Bit-identical copies first, one hash lookup each: the split vertices
+    // of CAD and Blender exports are exact copies, so this pass does most of
+    // the work and the tolerance pass only sees distinct positions. The
+    // result is the same as welding the input directly, since copies find
+    // the same earliest representative.
+    let mut exact: FxHashMap<[u32; 3], u32> = FxHashMap::default();
+    exact.reserve(positions.len() / 4);
+    let mut distinct: Vec<Vec3> = Vec::new();
+    let to_distinct: Vec<u32> = positions
+        .iter()
+        .map(|&p| {
             // Adding 0.0 turns −0 into +0 so both weld together.
             let key = (p + Vec3::ZERO).to_array().map(f32::to_bits);
-            let id = *map.entry(key).or_insert_with(|| {
-                welded.push(p);
-                welded.len() as u32 - 1
-            });
-            remap.push(id);
-        }
+            *exact.entry(key).or_insert_with(|| {
+                distinct.push(p);
+                distinct.len() as u32 - 1
+            })
+        })
+        .collect();
+    drop(exact);
+    if tolerance <= 0.0 {
         return Welded {
-            remap,
-            positions: welded,
+            remap: to_distinct,
+            positions: distinct,
         };
     }
+    let clusters = weld_within(&distinct, tolerance);
+    Welded {
+        remap: to_distinct
+            .iter()
+            .map(|&d| clusters.remap[d as usize])
+            .collect(),
+        positions: clusters.positions,
+    }
+}
+
+/// The tolerance pass of [`weld`] over distinct positions.
+fn weld_within(positions: &[Vec3], tolerance: f64) -> Welded {
+    let mut remap = Vec::with_capacity(positions.len());
+    let mut welded: Vec<Vec3> = Vec::new();
     let cell = 2.0 * tolerance;
     let tol2 = tolerance * tolerance;
     let cell_of = |x: f64| (x / cell).floor() as i64;
     // Grid cell -> head of a chain of representatives in `next`.
     let mut heads: FxHashMap<[i64; 3], u32> = FxHashMap::default();
-    heads.reserve(positions.len() / 2);
+    heads.reserve(positions.len());
     let mut next: Vec<u32> = Vec::new();
     const END: u32 = u32::MAX;
     for &p in positions {

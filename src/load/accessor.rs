@@ -191,10 +191,20 @@ fn decode<T: Copy + Default>(
             }
             let count = count as usize;
             values = Vec::with_capacity(count * width);
-            for i in 0..count {
-                let base = offset + i * stride;
-                for c in 0..width {
-                    values.push(read(bytes, base + c * csize, component, normalized));
+            if stride == elem {
+                // Tightly packed: one pass over the components.
+                let packed = &bytes[offset..offset + count * elem];
+                values.extend(
+                    packed
+                        .chunks_exact(csize)
+                        .map(|c| read(c, 0, component, normalized)),
+                );
+            } else {
+                for i in 0..count {
+                    let base = offset + i * stride;
+                    for c in 0..width {
+                        values.push(read(bytes, base + c * csize, component, normalized));
+                    }
                 }
             }
         }

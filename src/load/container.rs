@@ -30,12 +30,24 @@ pub enum BufferSource {
 }
 
 /// Options for reading a file.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ReadOptions {
+    /// Decode per-vertex normals (the renderer needs them; annotation does
+    /// not). Default true.
+    pub normals: bool,
     /// Allow buffer URIs that point outside the input's directory (absolute
     /// paths or `..` that escapes it). Refused by default, because a file
     /// from elsewhere should not make edgeflux read arbitrary files.
     pub allow_outside_dir: bool,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            normals: true,
+            allow_outside_dir: false,
+        }
+    }
 }
 
 /// A file's raw parts: the JSON text and every buffer, resolved.

@@ -170,7 +170,12 @@ pub fn load(file: &Path, options: &ReadOptions) -> Result<Loaded> {
     }
     let mut meshes = Vec::with_capacity(document.root.meshes.len());
     for index in 0..document.root.meshes.len() {
-        meshes.push(decode_mesh(&document, index, &mut warnings)?);
+        meshes.push(decode_mesh(
+            &document,
+            index,
+            options.normals,
+            &mut warnings,
+        )?);
     }
     if meshes.iter().all(|m| m.triangles.is_empty()) {
         return Err(Error::Empty {
@@ -223,14 +228,19 @@ fn mode_name(mode: Mode) -> &'static str {
     }
 }
 
-fn decode_mesh(doc: &Document, index: usize, warnings: &mut Vec<String>) -> Result<Mesh> {
+fn decode_mesh(
+    doc: &Document,
+    index: usize,
+    with_normals: bool,
+    warnings: &mut Vec<String>,
+) -> Result<Mesh> {
     let json_mesh = &doc.root.meshes[index];
     let mut mesh = Mesh {
         index,
         name: json_mesh.name.clone(),
         ..Mesh::default()
     };
-    let mut normals = Some(Vec::new());
+    let mut normals = with_normals.then(Vec::new);
     for (p, primitive) in json_mesh.primitives.iter().enumerate() {
         let path = format!("meshes[{index}].primitives[{p}]");
         let named = match &json_mesh.name {

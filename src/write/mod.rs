@@ -11,6 +11,7 @@
 
 mod remap;
 
+use std::borrow::Cow;
 use std::collections::BTreeSet;
 use std::path::{Component, Path, PathBuf};
 
@@ -170,27 +171,31 @@ fn find_previous(json: &Value) -> Previous {
     prev
 }
 
+/// Bytes to write, as pieces: untouched buffers are borrowed from the
+/// input document, never copied.
+pub type Pieces<'a> = Vec<Cow<'a, [u8]>>;
+
 /// The output's files: the main file's bytes and any sidecar buffers.
-pub struct Output {
-    pub main: Vec<u8>,
+pub struct Output<'a> {
+    pub main: Pieces<'a>,
     /// (path, bytes) of `.bin` files to write beside the main file.
-    pub sidecars: Vec<(PathBuf, Vec<u8>)>,
+    pub sidecars: Vec<(PathBuf, Pieces<'a>)>,
     /// Non-fatal findings (e.g. a mesh whose extras is not an object).
     pub warnings: Vec<String>,
 }
 
 /// Build the annotated document for output path `out` (which decides the
 /// container and where sidecar files go), without writing anything.
-pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Output> {
+pub fn build<'a>(doc: &'a Document, annotation: &Annotation, out: &Path) -> Result<Output<'a>> {
     let container = container_for(out)?;
     let mut json = doc.json.clone();
     let mut warnings = Vec::new();
     // Bytes of each buffer, up to its declared length.
-    let mut bytes: Vec<Vec<u8>> = doc
+    let mut bytes: Vec<Cow<'a, [u8]>> = doc
         .buffers
         .iter()
         .zip(&doc.root.buffers)
-        .map(|(data, declared)| data[..declared.byte_length.0 as usize].to_vec())
+        .map(|(data, declared)| Cow::Borrowed(&data[..declared.byte_length.0 as usize]))
         .collect();
 
     // 1. Remove an earlier annotation, and the bytes it appended.
@@ -202,7 +207,10 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
             .and_then(Value::as_u64);
         if declared == Some(end) && start >= before {
             if let Some(data) = bytes.get_mut(b) {
-                data.truncate(before as usize);
+                match data {
+                    Cow::Borrowed(d) => *d = &d[..(before as usize).min(d.len())],
+                    Cow::Owned(d) => d.truncate(before as usize),
+                }
             }
             if let Some(buffer) = json.pointer_mut(&format!("/buffers/{b}")) {
                 buffer["byteLength"] = json!(before);
@@ -247,7 +255,7 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
         .and_then(|s| s.to_str())
         .unwrap_or("out")
         .to_string();
-    let mut sidecars: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut sidecars: Vec<(PathBuf, Pieces<'a>)> = Vec::new();
     let buffer_count = json
         .get("buffers")
         .and_then(Value::as_array)
@@ -261,7 +269,7 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
     if container == Container::Json && glb_bin_is_first {
         let name = format!("{stem}.bin");
         json["buffers"][0]["uri"] = json!(encode_uri(&name));
-        sidecars.push((out_dir.join(&name), std::mem::take(&mut bytes[0])));
+        sidecars.push((out_dir.join(&name), vec![std::mem::take(&mut bytes[0])]));
     }
     if in_dir != out_dir {
         for key in ["buffers", "images"] {
@@ -280,11 +288,11 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
                 let data = if key == "buffers" {
                     Some(bytes[i].clone())
                 } else {
-                    std::fs::read(&source).ok()
+                    std::fs::read(&source).ok().map(Cow::Owned)
                 };
                 match data {
                     Some(data) if stays_inside(Path::new(&decoded)) => {
-                        sidecars.push((out_dir.join(&decoded), data));
+                        sidecars.push((out_dir.join(&decoded), vec![data]));
                     }
                     _ => {
                         if key == "images" && !source.exists() {
@@ -301,13 +309,13 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
     let mut storage = Value::Null;
     // The buffer that receives our arrays: a GLB's BIN chunk (buffer 0,
     // created if missing), or for .gltf a dedicated `<stem>.edgeflux.bin`.
-    let mut ours: Option<(usize, Vec<u8>)> = None;
+    let mut ours: Option<Pieces<'a>> = None;
     if any_edges {
         let target = match container {
             Container::Glb => {
                 if !glb_bin_is_first {
                     remap::insert_first_buffer(&mut json, json!({ "byteLength": 0 }));
-                    bytes.insert(0, Vec::new());
+                    bytes.insert(0, Cow::Borrowed(&[]));
                 }
                 0
             }
@@ -322,7 +330,7 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
                 list.push(
                     json!({ "uri": encode_uri(&format!("{stem}.edgeflux.bin")), "byteLength": 0 }),
                 );
-                bytes.push(Vec::new());
+                bytes.push(Cow::Borrowed(&[]));
                 list.len() - 1
             }
         };
@@ -332,9 +340,12 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
             .unwrap_or(0);
 
         // 3. Append the per-edge arrays: one view and one accessor per array.
-        let mut data = std::mem::take(&mut bytes[target]);
-        pad4(&mut data, 0);
-        let start = data.len() as u64;
+        // The buffer's bytes stay borrowed; ours go into `data`, which
+        // follows them (starting with the padding to a multiple of 4).
+        let prefix = std::mem::take(&mut bytes[target]);
+        let base = prefix.len();
+        let mut data = vec![0u8; (4 - base % 4) % 4];
+        let start = (base + data.len()) as u64;
         let mut views = json
             .get("bufferViews")
             .and_then(Value::as_array)
@@ -348,14 +359,16 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
         for mesh in annotation.meshes.iter().filter(|m| !m.edges.is_empty()) {
             let mut ids = Map::new();
             for (name, kind, component) in ARRAYS {
-                pad4(&mut data, 0);
+                while (base + data.len()) % 4 != 0 {
+                    data.push(0);
+                }
                 let offset = data.len();
                 for e in &mesh.edges {
                     edge_bytes(name, e, &mut data);
                 }
                 views.push(json!({
                     "buffer": target,
-                    "byteOffset": offset,
+                    "byteOffset": base + offset,
                     "byteLength": data.len() - offset,
                     "name": format!("edgeflux {name}"),
                 }));
@@ -370,14 +383,14 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
             }
             records.push((mesh.mesh, ids));
         }
-        let end = data.len() as u64;
+        let end = (base + data.len()) as u64;
         storage =
             json!({ "buffer": target, "start": start, "end": end, "previous_byte_length": before });
         json["buffers"][target]["byteLength"] = json!(end);
         let root = json.as_object_mut().expect("glTF root is an object");
         root.insert("bufferViews".into(), Value::Array(views));
         root.insert("accessors".into(), Value::Array(accessors));
-        ours = Some((target, data));
+        ours = Some(vec![prefix, Cow::Owned(data)]);
     }
 
     // 4. The annotation itself, on each mesh (also those without edges).
@@ -408,20 +421,25 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
     // 5. Serialise.
     let main = match container {
         Container::Json => {
-            if let Some((_, data)) = ours {
+            if let Some(data) = ours {
                 sidecars.push((out_dir.join(format!("{stem}.edgeflux.bin")), data));
             }
             let mut text = serde_json::to_vec_pretty(&json).expect("JSON serialises");
             text.push(b'\n');
-            text
+            vec![Cow::Owned(text)]
         }
         Container::Glb => {
             let bin = match ours {
-                Some((_, data)) => data,
-                None if glb_bin_is_first => std::mem::take(&mut bytes[0]),
+                Some(pieces) => pieces,
+                None if glb_bin_is_first => vec![std::mem::take(&mut bytes[0])],
                 None => Vec::new(),
             };
-            glb_bytes(&json, bin)
+            let length = bin.iter().map(|p| p.len()).sum();
+            let (head, tail) = glb_frame(&json, length);
+            let mut main = vec![Cow::Owned(head)];
+            main.extend(bin);
+            main.push(Cow::Owned(tail));
+            main
         }
     };
     Ok(Output {
@@ -431,25 +449,33 @@ pub fn build(doc: &Document, annotation: &Annotation, out: &Path) -> Result<Outp
     })
 }
 
-/// A GLB file from its JSON and BIN chunk (glTF 2.0 spec, section 4.4):
-/// the JSON padded with spaces and the BIN with zeros to 4 bytes.
-pub fn glb_bytes(json: &Value, mut bin: Vec<u8>) -> Vec<u8> {
+/// The frame of a GLB (glTF 2.0 spec, section 4.4) whose BIN chunk holds
+/// `bin_len` bytes: the header, the JSON chunk (padded with spaces) and the
+/// BIN chunk's header, then the zeros that pad the BIN chunk to 4 bytes.
+pub fn glb_frame(json: &Value, bin_len: usize) -> (Vec<u8>, Vec<u8>) {
     let mut text = serde_json::to_vec(json).expect("JSON serialises");
     pad4(&mut text, b' ');
-    pad4(&mut bin, 0);
-    let total = 12 + 8 + text.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let mut glb = Vec::with_capacity(total);
-    glb.extend(b"glTF");
-    glb.extend(2u32.to_le_bytes());
-    glb.extend((total as u32).to_le_bytes());
-    glb.extend((text.len() as u32).to_le_bytes());
-    glb.extend(b"JSON");
-    glb.extend(&text);
-    if !bin.is_empty() {
-        glb.extend((bin.len() as u32).to_le_bytes());
-        glb.extend(b"BIN\0");
-        glb.extend(&bin);
+    let padded = bin_len.div_ceil(4) * 4;
+    let total = 12 + 8 + text.len() + if bin_len == 0 { 0 } else { 8 + padded };
+    let mut head = Vec::with_capacity(28 + text.len());
+    head.extend(b"glTF");
+    head.extend(2u32.to_le_bytes());
+    head.extend((total as u32).to_le_bytes());
+    head.extend((text.len() as u32).to_le_bytes());
+    head.extend(b"JSON");
+    head.extend(&text);
+    if bin_len > 0 {
+        head.extend((padded as u32).to_le_bytes());
+        head.extend(b"BIN\0");
     }
+    (head, vec![0u8; padded - bin_len])
+}
+
+/// A whole GLB file from its JSON and BIN chunk.
+pub fn glb_bytes(json: &Value, bin: Vec<u8>) -> Vec<u8> {
+    let (mut glb, tail) = glb_frame(json, bin.len());
+    glb.extend(bin);
+    glb.extend(tail);
     glb
 }
 
@@ -492,8 +518,14 @@ fn mesh_record(
 }
 
 /// Write `bytes` to `path` atomically: a temporary file in the same
-/// directory, flushed, then renamed over the target.
+/// directory, then renamed over the target, so a reader sees the old file
+/// or the new one, never a part. On failure the temporary file is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_pieces_atomic(path, &[Cow::Borrowed(bytes)])
+}
+
+/// [`write_atomic`] for bytes given as pieces.
+pub fn write_pieces_atomic(path: &Path, pieces: &[Cow<[u8]>]) -> Result<()> {
     use std::io::Write;
     let err = |source| Error::Write {
         file: path.to_path_buf(),
@@ -507,8 +539,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
+        for piece in pieces {
+            f.write_all(piece)?;
+        }
+        f.flush()?;
+        drop(f);
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
@@ -548,9 +583,9 @@ pub fn write(
             )));
         }
     }
-    for (path, bytes) in &output.sidecars {
-        write_atomic(path, bytes)?;
+    for (path, pieces) in &output.sidecars {
+        write_pieces_atomic(path, pieces)?;
     }
-    write_atomic(out, &output.main)?;
+    write_pieces_atomic(out, &output.main)?;
     Ok(output.warnings)
 }

@@ -1,0 +1,131 @@
+//! Checks against external ground truth: Blender's own sharp-edge selection
+//! (bpy) and Khronos' glTF-Validator (node). Without the tools these skip
+//! loudly; `bash tests/run.sh` installs them and makes them required.
+
+mod util;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::Value;
+use util::*;
+
+fn bpy_python() -> Option<PathBuf> {
+    std::env::var_os("EDGEFLUX_BPY_PYTHON")
+        .map(PathBuf::from)
+        .filter(|p| p.exists())
+}
+
+/// Run plugins/blender/sharp_edges.py on `files` at `angle`.
+fn blender_sharp(python: &PathBuf, files: &[PathBuf], angle: f64) -> Value {
+    let out = Command::new(python)
+        .arg(root().join("plugins/blender/sharp_edges.py"))
+        .args(files)
+        .arg("--angle")
+        .arg(angle.to_string())
+        .output()
+        .expect("run bpy");
+    assert!(
+        out.status.success(),
+        "sharp_edges.py failed:\n{}",
+        show(&out)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("EDGEFLUX-JSON "))
+        .unwrap_or_else(|| panic!("no result line from sharp_edges.py:\n{}", show(&out)));
+    serde_json::from_str(line).expect("JSON from sharp_edges.py")
+}
+
+/// On every fixture, our feature edges equal what Blender's
+/// `edges_select_sharp` selects at the same angle after merging by
+/// distance, and BMesh's convexity agrees with ours. Exact: counts are
+/// integers and the fixtures have no edge near the threshold.
+#[test]
+fn feature_edges_agree_with_blender() {
+    let Some(python) = bpy_python() else {
+        return skip_or_fail("bpy (EDGEFLUX_BPY_PYTHON)");
+    };
+    let files = fixture_scenes(10);
+    for angle in [30.0, 50.0] {
+        let blender = blender_sharp(&python, &files, angle);
+        let dir = tempfile::tempdir().unwrap();
+        let mut compared = 0;
+        for file in &files {
+            let out = dir.path().join(format!(
+                "{}.glb",
+                file.file_stem().unwrap().to_str().unwrap()
+            ));
+            run_ok(&[
+                &"annotate",
+                file,
+                &"-o",
+                &out,
+                &"--angle",
+                &angle.to_string(),
+            ]);
+            let ours = inspect(&out);
+            let theirs = &blender[file.to_str().unwrap()];
+            let e = &ours["edges"];
+            let sharp = e["convex"].as_u64().unwrap() + e["concave"].as_u64().unwrap();
+            assert_eq!(
+                sharp,
+                theirs["sharp"].as_u64().unwrap(),
+                "{} at {angle}°: ours {e}, Blender {theirs}",
+                file.display()
+            );
+            assert_eq!(
+                e["convex"],
+                theirs["convex"],
+                "{} at {angle}°: convex",
+                file.display()
+            );
+            assert_eq!(
+                e["concave"],
+                theirs["concave"],
+                "{} at {angle}°: concave",
+                file.display()
+            );
+            compared += 1;
+        }
+        assert_eq!(compared, files.len());
+    }
+}
+
+/// Annotated outputs, in both formats, pass Khronos' glTF-Validator with no
+/// errors (warnings are reported by the tool but allowed).
+#[test]
+fn annotated_files_pass_the_gltf_validator() {
+    let Some(modules) = std::env::var_os("EDGEFLUX_NODE_MODULES")
+        .map(PathBuf::from)
+        .filter(|p| p.join("gltf-validator").exists())
+    else {
+        return skip_or_fail("gltf-validator (EDGEFLUX_NODE_MODULES)");
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs = Vec::new();
+    for (i, file) in fixture_scenes(10).iter().enumerate() {
+        for ext in ["glb", "gltf"] {
+            let out = dir.path().join(format!("f{i}.{ext}"));
+            run_ok(&[&"annotate", file, &"-o", &out]);
+            outputs.push(out);
+        }
+    }
+    let out = Command::new("node")
+        .arg(root().join("tests/tools/validate.cjs"))
+        .args(&outputs)
+        .env("NODE_PATH", &modules)
+        .output()
+        .expect("run node");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let reports: Vec<Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("validator JSON line"))
+        .collect();
+    assert_eq!(reports.len(), outputs.len(), "{}", show(&out));
+    for r in &reports {
+        assert_eq!(r["errors"], 0, "validator errors: {r}");
+    }
+    assert!(out.status.success(), "{}", show(&out));
+}
