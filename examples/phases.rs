@@ -41,12 +41,12 @@ fn main() {
     let t = Instant::now();
     let a = edgeflux::annotate(&loaded, &options).expect("annotate");
     let t_annotate = t.elapsed();
+    let out_path = std::env::temp_dir().join("edgeflux_phases_out.glb");
     let t = Instant::now();
-    let out = edgeflux::write::build(&loaded.document, &a, "/tmp/phases_out.glb".as_ref())
-        .expect("build");
+    let out = edgeflux::write::build(&loaded.document, &a, out_path.as_path()).expect("build");
     let t_build = t.elapsed();
     let t = Instant::now();
-    edgeflux::write::write_pieces_atomic("/tmp/phases_out.glb".as_ref(), &out.main).expect("write");
+    edgeflux::write::write_pieces_atomic(out_path.as_path(), &out.main).expect("write");
     let t_write = t.elapsed();
     println!("load {t_load:?} weld {t_weld:?} detect {t_detect:?} fit {t_fit:?} ({fits:.1}) | annotate {t_annotate:?} build {t_build:?} write {t_write:?}");
 }

@@ -7,7 +7,7 @@
 //! - the edge is oriented P0 → P1 so that, with T = (P1 − P0)/|P1 − P0|,
 //!   U = nA and W = T × U, the normal of face B is nB = cos θ·U + sin θ·W
 //!   with θ = acos(nA·nB) ∈ (0, π): the fillet's normals sweep φ ∈ [0, θ]
-//!   (docs: physics.md §1);
+//!   (the fillet model of the README, "The edge frame");
 //! - convex means face B falls away below face A's plane (a ridge), concave
 //!   means it rises above it (a valley, a cove once filleted).
 

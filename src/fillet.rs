@@ -2,7 +2,7 @@
 //!
 //! A fillet of radius r on an edge of turning angle θ touches each adjacent
 //! face at the tangent offset t = r·tan(θ/2) from the sharp edge
-//! (physics.md §1). It fits when each face extends at least that far. We
+//! (a circle tangent to two lines at angle θ). It fits when each face extends at least that far. We
 //! measure how far by walking across the face region from the edge's
 //! midpoint, perpendicular to the edge, along the surface (through smooth
 //! edges, unfolding the direction across each), until a feature edge or a

@@ -1,9 +1,9 @@
 //! edgeflux: analytic fillet highlights for sharp-edged CAD meshes.
 //!
 //! The pipeline, one module per stage:
-//! [`load`] → [`weld`] → [`edges`] (detect) → [`fillet`] (fit radii) →
-//! [`annotate`] → [`write`]; [`stored`] reads an annotation back and
-//! [`inspect`] reports on a file. [`parts`] generates the CAD-like fixture
+//! [`mod@load`] → [`mod@weld`] → [`edges`] (detect) → [`fillet`] (fit radii) →
+//! [`mod@annotate`] → [`mod@write`]; [`mod@stored`] reads an annotation back and
+//! [`mod@inspect`] reports on a file. [`parts`] generates the CAD-like fixture
 //! parts and benchmark meshes.
 #![forbid(unsafe_code)]
 

@@ -129,3 +129,54 @@ fn annotated_files_pass_the_gltf_validator() {
     }
     assert!(out.status.success(), "{}", show(&out));
 }
+
+/// The stored extras of every annotated fixture validate against the JSON
+/// Schema kept in schema/ (checked with Python's jsonschema).
+#[test]
+fn stored_extras_follow_the_json_schema() {
+    let Some(python) = bpy_python() else {
+        return skip_or_fail("Python with jsonschema (EDGEFLUX_BPY_PYTHON)");
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs = Vec::new();
+    for (i, file) in fixture_scenes(10).iter().enumerate() {
+        let out = dir.path().join(format!("f{i}.gltf"));
+        run_ok(&[&"annotate", file, &"-o", &out]);
+        outputs.push(out);
+    }
+    let script = r#"
+import json, sys, jsonschema
+schema = json.load(open(sys.argv[1]))
+jsonschema.Draft202012Validator.check_schema(schema)
+checked = 0
+for f in sys.argv[2:]:
+    doc = json.load(open(f))
+    for i, mesh in enumerate(doc["meshes"]):
+        jsonschema.validate(mesh["extras"]["edgeflux_v1"], schema, cls=jsonschema.Draft202012Validator)
+        checked += 1
+print("checked", checked)
+"#;
+    let out = Command::new(&python)
+        .arg("-c")
+        .arg(script)
+        .arg(root().join("schema/edgeflux_v1.schema.json"))
+        .args(&outputs)
+        .output()
+        .expect("run python");
+    assert!(
+        out.status.success(),
+        "schema validation failed:\n{}",
+        show(&out)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let n: usize = stdout
+        .trim()
+        .trim_start_matches("checked ")
+        .parse()
+        .unwrap_or(0);
+    assert!(
+        n >= outputs.len(),
+        "validated {n} meshes for {} files",
+        outputs.len()
+    );
+}

@@ -52,7 +52,7 @@ fn edge_bytes(name: &str, e: &AnnotatedEdge, out: &mut Vec<u8>) {
     }
 }
 
-/// Options for [`write`].
+/// Options for [`write()`].
 #[derive(Clone, Debug, Default)]
 pub struct WriteOptions {
     /// Allow the output to be the input file itself.

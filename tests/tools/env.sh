@@ -11,7 +11,7 @@ mkdir -p "$EDGEFLUX_CACHE"
 _req="$_root/plugins/blender/requirements.txt"
 _hash="$(sha256sum "$_req" | cut -c1-12)"
 _venv="$EDGEFLUX_CACHE/venv-$_hash"
-if ! "$_venv/bin/python" -c "import bpy, numpy, OpenEXR, trimesh" >/dev/null 2>&1; then
+if ! "$_venv/bin/python" -c "import bpy, numpy, OpenEXR, trimesh, jsonschema" >/dev/null 2>&1; then
   _py=""
   for c in python3.11 python3; do
     if command -v "$c" >/dev/null 2>&1 && "$c" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))'; then
@@ -23,7 +23,7 @@ if ! "$_venv/bin/python" -c "import bpy, numpy, OpenEXR, trimesh" >/dev/null 2>&
     exit 2
   fi
   echo "== installing bpy and friends into $_venv (once; about 1 GB)" >&2
-  rm -rf "$_venv"
+  rm -rf "$EDGEFLUX_CACHE"/venv-*  # older requirement sets
   "$_py" -m venv "$_venv"
   "$_venv/bin/python" -m pip install --quiet --upgrade pip >&2
   "$_venv/bin/python" -m pip install --quiet -r "$_req" >&2
