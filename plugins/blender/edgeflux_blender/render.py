@@ -1,0 +1,134 @@
+"""Cycles settings and materials for trustworthy reference renders.
+
+Box filter of width 1, direct light only, no adaptive sampling, no
+denoising, no clamping, a fixed seed, Standard view transform, 32-bit float
+EXR, and a shadow terminator offset of 0 on every object.
+"""
+import bpy
+
+FILLET_SLOT_NAME = "edgeflux fillet"
+
+
+def configure(scene, width, height, spp, seed):
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = spp
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.seed = seed
+    c.use_animated_seed = False
+    c.max_bounces = 0
+    c.sample_clamp_direct = 0.0
+    c.sample_clamp_indirect = 0.0
+    c.pixel_filter_type = "BOX"
+    c.filter_width = 1.0
+    c.light_sampling_threshold = 0.0
+    c.caustics_reflective = True
+    c.caustics_refractive = True
+    scene.render.resolution_x = width
+    scene.render.resolution_y = height
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x = 1.0
+    scene.render.pixel_aspect_y = 1.0
+    scene.render.film_transparent = False
+    scene.render.use_compositing = False
+    scene.render.use_sequencer = False
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    settings = scene.render.image_settings
+    settings.file_format = "OPEN_EXR"
+    settings.color_depth = "32"
+    settings.color_mode = "RGB"
+    settings.exr_codec = "ZIP"
+    # No world light: a black background and no ambient term.
+    scene.world = None
+    for obj in scene.objects:
+        if hasattr(obj, "shadow_terminator_geometry_offset"):
+            obj.shadow_terminator_geometry_offset = 0.0
+        if obj.type == "LIGHT":
+            light = obj.data
+            if light.type == "SUN":
+                light.angle = 0.0
+            elif hasattr(light, "shadow_soft_size"):
+                light.shadow_soft_size = 0.0
+    # Cameras: the importer sets yfov as the vertical field of view.
+    if scene.camera is None:
+        cams = [o for o in scene.objects if o.type == "CAMERA"]
+        if cams:
+            scene.camera = cams[0]
+
+
+def render_to(scene, path):
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True)
+
+
+def black_material():
+    """Opaque and black: it occludes and casts shadows but sends no light."""
+    mat = bpy.data.materials.get("edgeflux black") or bpy.data.materials.new("edgeflux black")
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    emit = nodes.new("ShaderNodeEmission")
+    emit.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
+    emit.inputs["Strength"].default_value = 0.0
+    out = nodes.new("ShaderNodeOutputMaterial")
+    mat.node_tree.links.new(emit.outputs["Emission"], out.inputs["Surface"])
+    return mat
+
+
+def principled(mat):
+    if mat is None or not mat.use_nodes:
+        return None
+    for node in mat.node_tree.nodes:
+        if node.type == "BSDF_PRINCIPLED":
+            return node
+    return None
+
+
+def specular_only(mat):
+    """The material's specular lobe alone: for a dielectric the same
+    material with a black base colour (its diffuse goes, its F0 = 0.04 lobe
+    stays); a metal is kept as it is, since its base colour is its F0."""
+    copy = mat.copy()
+    copy.name = f"{mat.name} (specular only)"
+    node = principled(copy)
+    if node is not None:
+        metallic = node.inputs["Metallic"].default_value
+        if metallic < 1.0:
+            base = node.inputs["Base Color"]
+            for link in list(base.links):
+                copy.node_tree.links.remove(link)
+            base.default_value = (0.0, 0.0, 0.0, 1.0)
+    return copy
+
+
+def add_fillet_slot(obj):
+    """Append a material slot for the fillet faces; returns its index."""
+    mesh = obj.data
+    for i, m in enumerate(mesh.materials):
+        if m is not None and m.name.startswith(FILLET_SLOT_NAME):
+            return i
+    first = mesh.materials[0] if len(mesh.materials) else None
+    mat = first.copy() if first is not None else bpy.data.materials.new(FILLET_SLOT_NAME)
+    mat.name = FILLET_SLOT_NAME
+    mesh.materials.append(mat)
+    return len(mesh.materials) - 1
+
+
+def set_layer_materials(obj, originals, fillet_index, layer):
+    """Materials for one reference layer: 'full' keeps every face in its
+    material (fillets in the first one's); 'edge' makes the original faces
+    black and gives the fillets the specular lobe only."""
+    mesh = obj.data
+    base = originals[0] if originals else None
+    for i in range(len(mesh.materials)):
+        if i == fillet_index:
+            if base is None:
+                continue
+            mesh.materials[i] = base if layer == "full" else specular_only(base)
+        else:
+            mesh.materials[i] = originals[i] if layer == "full" else black_material()

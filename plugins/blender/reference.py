@@ -1,0 +1,191 @@
+"""Cycles ground truth for an edgeflux-annotated glTF scene.
+
+    PYTHON plugins/blender/reference.py SCENE.(gltf|glb) --out DIR
+        [--width W] [--height H] [--spp N] [--seed S]
+
+PYTHON must have bpy (4.5 LTS). The scene is imported with Blender's own
+glTF importer, exactly as a Blender user would, and rendered with Cycles on
+the CPU (box filter 1 px, direct light only, no adaptive sampling, no
+denoising, no clamping, fixed seed) three times:
+
+- DIR/face.exr: the mesh as given, unbevelled (truth for the face layer);
+- DIR/edge.exr: the mesh bevelled with the annotated fillets, the original
+  faces black but occluding, the fillet faces with the material's specular
+  lobe only (truth for the edge-flux layer: fillet radiance premultiplied by
+  its pixel coverage);
+- DIR/full.exr: the bevelled mesh with every face in its material (truth
+  for the composite).
+
+Each EXR has float R, G, B channels in the default layer. DIR/reference.json
+records the settings, the fillets (which edges are only approximate: the
+Bevel modifier's profile is a circle only at 90°), render times and the
+measured fillet radius; DIR/mask_corners.png and DIR/mask_approximate.png
+mark the pixels that strict per-pixel checks leave out (around projected
+corners, where Cycles cannot converge the glints, and around approximate
+edges).
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import bpy  # noqa: E402
+import numpy as np  # noqa: E402
+from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
+from mathutils import Vector  # noqa: E402
+
+from edgeflux_blender import annotation as ann  # noqa: E402
+from edgeflux_blender import fillets, render  # noqa: E402
+from edgeflux_blender.png import write_gray_png  # noqa: E402
+
+LAYERS = ("face", "edge", "full")
+
+
+def import_scene(path):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_scene.gltf(filepath=os.path.abspath(path))
+    return bpy.context.scene
+
+
+def pixel_footprint(scene, cam, world_point):
+    """World size of one pixel at `world_point` (perspective or ortho)."""
+    height = scene.render.resolution_y
+    if cam.data.type == "ORTHO":
+        scale = cam.data.ortho_scale
+        aspect = scene.render.resolution_x / height
+        return scale / max(aspect, 1.0) / height if cam.data.sensor_fit != "VERTICAL" else scale / height
+    depth = (cam.matrix_world.inverted() @ world_point).z
+    return 2.0 * abs(depth) * math.tan(cam.data.angle_y / 2.0) / height
+
+
+def project(scene, cam, world_point):
+    v = world_to_camera_view(scene, cam, world_point)
+    return v.x * scene.render.resolution_x, (1.0 - v.y) * scene.render.resolution_y
+
+
+def masks(scene, cam, placements, info):
+    """Masks of pixels to leave out of strict per-pixel checks."""
+    w, h = scene.render.resolution_x, scene.render.resolution_y
+    yy, xx = np.mgrid[0:h, 0:w] + 0.5
+    corners = np.zeros((h, w), dtype=bool)
+    approximate = np.zeros((h, w), dtype=bool)
+    for obj, edges in placements:
+        m = obj.matrix_world
+        p0 = ann.gltf_to_blender(edges.p0)
+        p1 = ann.gltf_to_blender(edges.p1)
+        # Corners: vertices where two or more filleted edges meet.
+        ends = np.round(np.concatenate([p0, p1]) / max(edges.weld_tolerance, 1e-9)).astype(np.int64)
+        _, inverse, counts = np.unique(ends, axis=0, return_inverse=True, return_counts=True)
+        points = np.concatenate([p0, p1])
+        seen = set()
+        for i in np.nonzero(counts[inverse.ravel()] >= 2)[0]:
+            key = int(inverse.ravel()[i])
+            if key in seen:
+                continue
+            seen.add(key)
+            wp = m @ Vector(points[i])
+            x, y = project(scene, cam, wp)
+            near = [k for k in range(len(edges)) if np.allclose(p0[k], points[i]) or np.allclose(p1[k], points[i])]
+            reach_world = max(float(edges.tangent_offset[k]) for k in near) if near else 0.0
+            reach = 2.0 + 2.0 * reach_world / pixel_footprint(scene, cam, wp)
+            corners |= (xx - x) ** 2 + (yy - y) ** 2 <= reach ** 2
+        for k in info["approximate"]:
+            a, b = m @ Vector(p0[k]), m @ Vector(p1[k])
+            (ax, ay), (bx, by) = project(scene, cam, a), project(scene, cam, b)
+            reach = 2.0 + 2.0 * float(edges.tangent_offset[k]) / min(pixel_footprint(scene, cam, a), pixel_footprint(scene, cam, b))
+            dx, dy = bx - ax, by - ay
+            length2 = max(dx * dx + dy * dy, 1e-12)
+            t = np.clip(((xx - ax) * dx + (yy - ay) * dy) / length2, 0.0, 1.0)
+            approximate |= (xx - (ax + t * dx)) ** 2 + (yy - (ay + t * dy)) ** 2 <= reach ** 2
+    return corners, approximate
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--width", type=int, default=320)
+    ap.add_argument("--height", type=int, default=240)
+    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--layers", default=",".join(LAYERS), help="comma-separated subset of face,edge,full")
+    args = ap.parse_args(argv)
+    layers = [l for l in args.layers.split(",") if l]
+    if any(l not in LAYERS for l in layers):
+        ap.error(f"--layers: each must be one of {', '.join(LAYERS)}")
+    if not (1 <= args.width <= 8192 and 1 <= args.height <= 8192 and args.spp >= 1):
+        ap.error("resolution must be 1..8192 and --spp at least 1")
+    try:
+        edges_by_mesh = ann.read_annotation(args.scene)
+    except (ann.AnnotationError, OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    os.makedirs(args.out, exist_ok=True)
+    scene = import_scene(args.scene)
+    render.configure(scene, args.width, args.height, args.spp, args.seed)
+    cam = scene.camera
+    if cam is None:
+        print(f"error: {args.scene}: the scene has no camera", file=sys.stderr)
+        return 2
+    record = {
+        "scene": os.path.basename(args.scene),
+        "blender": bpy.app.version_string,
+        "width": args.width,
+        "height": args.height,
+        "spp": args.spp,
+        "seed": args.seed,
+        "times": {},
+        "fillets": [],
+    }
+    if "face" in layers:
+        t = time.perf_counter()
+        render.render_to(scene, os.path.join(os.path.abspath(args.out), "face.exr"))
+        record["times"]["face"] = time.perf_counter() - t
+
+    # Bevel every annotated mesh.
+    objects = fillets.find_mesh_objects(edges_by_mesh)
+    placements, originals, slots, infos = [], {}, {}, []
+    done = set()
+    for edges in edges_by_mesh:
+        for obj in objects.get(edges.mesh_index, []):
+            placements.append((obj, edges))
+            if obj.data.name in done:
+                continue
+            done.add(obj.data.name)
+            originals[obj.name] = list(obj.data.materials)
+            slots[obj.name] = render.add_fillet_slot(obj)
+            info = fillets.apply_fillets(obj, edges, material_index=slots[obj.name])
+            error, measured = fillets.measure_radius(obj, edges, slots[obj.name])
+            info["radius_relative_error"] = error
+            info["radius_vertices_measured"] = measured
+            info["edges"] = len(edges)
+            infos.append(info)
+    record["fillets"] = infos
+    if not placements:
+        print(f"error: {args.scene}: no Blender object uses an annotated mesh", file=sys.stderr)
+        return 2
+    for layer in ("full", "edge"):
+        if layer not in layers:
+            continue
+        for obj, _ in placements:
+            render.set_layer_materials(obj, originals[obj.name], slots[obj.name], layer)
+        t = time.perf_counter()
+        render.render_to(scene, os.path.join(os.path.abspath(args.out), f"{layer}.exr"))
+        record["times"][layer] = time.perf_counter() - t
+    corners, approximate = masks(scene, cam, placements, infos[0] if len(infos) == 1 else {"approximate": []})
+    write_gray_png(os.path.join(args.out, "mask_corners.png"), corners)
+    write_gray_png(os.path.join(args.out, "mask_approximate.png"), approximate)
+    record["masked_pixels"] = {"corners": int(corners.sum()), "approximate": int(approximate.sum())}
+    with open(os.path.join(args.out, "reference.json"), "w") as f:
+        json.dump(record, f, indent=2, sort_keys=True)
+        f.write("\n")
+    print("EDGEFLUX-JSON " + json.dumps(record))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]))
