@@ -3,11 +3,13 @@
 //! The pipeline, one module per stage:
 //! [`mod@load`] → [`mod@weld`] → [`edges`] (detect) → [`fillet`] (fit radii) →
 //! [`mod@annotate`] → [`mod@write`]; [`mod@stored`] reads an annotation back and
-//! [`mod@inspect`] reports on a file. [`parts`] generates the CAD-like fixture
+//! [`mod@inspect`] reports on a file; [`mod@compare`] measures a layer against a
+//! Cycles reference. [`parts`] generates the CAD-like fixture
 //! parts and benchmark meshes.
 #![forbid(unsafe_code)]
 
 pub mod annotate;
+pub mod compare;
 pub mod edges;
 pub mod error;
 pub mod fillet;

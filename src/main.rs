@@ -62,6 +62,22 @@ enum Command {
         #[command(flatten)]
         read: ReadArgs,
     },
+    /// Measure one of our layers against a Cycles reference.
+    ///
+    /// OURS is a multi-layer EXR with layers face, edge and composite.
+    /// REFERENCE is an EXR whose default layer holds the truth, or a
+    /// directory written by plugins/blender/reference.py (face.exr, edge.exr,
+    /// full.exr and masks); with a directory, the pixels its masks mark
+    /// (around corners and approximate edges) are left out. Resolution and
+    /// channels are checked first. Prints the total flux ratio, relative
+    /// RMSE (also after a 3×3 blur), relative MAE, per-edge band flux (when
+    /// OURS has an edgeid channel) and the tolerance checks.
+    ///
+    /// Exit codes: 0 done (and, with --check, every tolerance holds), 3 with
+    /// --check when a tolerance fails, 2 bad input, 1 output not written.
+    ///
+    /// Example: edgeflux compare out.exr refs/cube --layer edge --report report/
+    Compare(CompareArgs),
     /// Run the main job on the bundled default scene: write the scene,
     /// annotate it and report, into ./edgeflux-demo/.
     Demo {
@@ -73,11 +89,72 @@ enum Command {
     Fixtures {
         /// Directory to write the parts into.
         dir: PathBuf,
+        /// Instead, write the annotated Cycles comparison scenes.
+        #[arg(long, conflicts_with = "assembly")]
+        comparison: bool,
         /// Instead, write one benchmark assembly (gears and nuts in one
         /// mesh) of about this many triangles, as DIR/assembly_N.glb.
         #[arg(long, value_name = "TRIANGLES")]
         assembly: Option<usize>,
     },
+}
+
+#[derive(Args, Debug)]
+struct CompareArgs {
+    /// Our multi-layer EXR.
+    ours: PathBuf,
+    /// A reference EXR, or a reference directory.
+    reference: PathBuf,
+    /// Which layer to compare.
+    #[arg(long, value_enum)]
+    layer: LayerArg,
+    /// Leave out the pixels a PNG mask marks (nonzero); may be repeated.
+    #[arg(long, value_name = "PNG")]
+    mask: Vec<PathBuf>,
+    /// Do not use the masks of a reference directory.
+    #[arg(long)]
+    no_reference_masks: bool,
+    /// Hold the 3×3-blurred RMSE to the tolerance (for sub-pixel fillets).
+    #[arg(long)]
+    subpixel: bool,
+    /// Tolerance on |total flux ratio − 1| [default: face 0.01, edge 0.03].
+    #[arg(long, value_name = "F")]
+    flux_tol: Option<f64>,
+    /// Tolerance on the relative RMSE [default: face 0.03, edge 0.10].
+    #[arg(long, value_name = "F")]
+    rmse_tol: Option<f64>,
+    /// Tolerance on the relative MAE [default: composite 0.02].
+    #[arg(long, value_name = "F")]
+    mae_tol: Option<f64>,
+    /// Write the metrics as JSON.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write a false-colour difference PNG.
+    #[arg(long, value_name = "PNG")]
+    diff: Option<PathBuf>,
+    /// Write an HTML report (every layer both sides have) into DIR.
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
+    /// Exit with code 3 when a tolerance fails.
+    #[arg(long)]
+    check: bool,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum LayerArg {
+    Face,
+    Edge,
+    Composite,
+}
+
+impl From<LayerArg> for edgeflux::compare::Layer {
+    fn from(l: LayerArg) -> Self {
+        match l {
+            LayerArg::Face => edgeflux::compare::Layer::Face,
+            LayerArg::Edge => edgeflux::compare::Layer::Edge,
+            LayerArg::Composite => edgeflux::compare::Layer::Composite,
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -195,6 +272,67 @@ fn run_inspect(file: &Path, json: bool, read: &ReadArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// Compare options for one layer from the CLI's flags.
+fn compare_options(
+    a: &CompareArgs,
+    layer: edgeflux::compare::Layer,
+) -> edgeflux::compare::CompareOptions {
+    let mut o = edgeflux::compare::CompareOptions::new(layer);
+    o.masks = a.mask.clone();
+    o.reference_masks = !a.no_reference_masks;
+    o.tolerances.subpixel = a.subpixel;
+    if a.flux_tol.is_some() {
+        o.tolerances.flux = a.flux_tol;
+    }
+    if a.rmse_tol.is_some() {
+        o.tolerances.rel_rmse = a.rmse_tol;
+    }
+    if a.mae_tol.is_some() {
+        o.tolerances.rel_mae = a.mae_tol;
+    }
+    o
+}
+
+/// Ok(true) when every tolerance holds.
+fn run_compare(a: &CompareArgs) -> Result<bool, Error> {
+    use edgeflux::compare::{self, Layer};
+    let layer: Layer = a.layer.into();
+    let c = compare::compare(&a.ours, &a.reference, &compare_options(a, layer))?;
+    print!("{}", compare::format_comparison(&c));
+    if let Some(json) = &a.json {
+        let text = serde_json::to_string_pretty(&c).expect("comparison serialises");
+        edgeflux::write::write_atomic(json, text.as_bytes())?;
+    }
+    if let Some(diff) = &a.diff {
+        let (ours, reference, excluded) = c.images.as_ref().expect("images kept");
+        compare::report::save_difference(
+            diff,
+            ours,
+            reference,
+            excluded,
+            compare::report::difference_scale(reference),
+        )?;
+    }
+    if let Some(dir) = &a.report {
+        let mut all = vec![c.clone()];
+        if a.reference.is_dir() {
+            for other in Layer::ALL.into_iter().filter(|l| *l != layer) {
+                if a.reference.join(other.reference_file()).exists() {
+                    if let Ok(more) =
+                        compare::compare(&a.ours, &a.reference, &compare_options(a, other))
+                    {
+                        all.push(more);
+                    }
+                }
+            }
+        }
+        all.sort_by_key(|c| Layer::ALL.iter().position(|l| *l == c.layer));
+        let page = compare::write_report(dir, &all)?;
+        println!("report: {}", page.display());
+    }
+    Ok(c.ok)
+}
+
 fn run_demo(out: &Path) -> Result<(), Error> {
     let write_err = |source| Error::Write {
         file: out.to_path_buf(),
@@ -222,7 +360,13 @@ fn run_demo(out: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-fn run_fixtures(dir: &Path, assembly: Option<usize>) -> Result<(), Error> {
+fn run_fixtures(dir: &Path, assembly: Option<usize>, comparison: bool) -> Result<(), Error> {
+    if comparison {
+        for path in edgeflux::parts::write_comparison_scenes(dir)? {
+            println!("wrote {}", path.display());
+        }
+        return Ok(());
+    }
     if let Some(n) = assembly {
         std::fs::create_dir_all(dir).map_err(|source| Error::Write {
             file: dir.to_path_buf(),
@@ -242,11 +386,26 @@ fn run_fixtures(dir: &Path, assembly: Option<usize>) -> Result<(), Error> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Command::Compare(a) = &cli.command {
+        return match run_compare(a) {
+            Ok(ok) if ok || !a.check => ExitCode::SUCCESS,
+            Ok(_) => ExitCode::from(3),
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(e.exit_code() as u8)
+            }
+        };
+    }
     let result = match &cli.command {
         Command::Annotate(a) => run_annotate(a),
         Command::Inspect { file, json, read } => run_inspect(file, *json, read),
         Command::Demo { out } => run_demo(out),
-        Command::Fixtures { dir, assembly } => run_fixtures(dir, *assembly),
+        Command::Compare(_) => unreachable!("handled above"),
+        Command::Fixtures {
+            dir,
+            assembly,
+            comparison,
+        } => run_fixtures(dir, *assembly, *comparison),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,6 +2,7 @@
 
     PYTHON plugins/blender/reference.py SCENE.(gltf|glb) --out DIR
         [--width W] [--height H] [--spp N] [--seed S]
+        [--spp-face N] [--spp-edge N] [--spp-full N] [--layers face,edge,full]
 
 PYTHON must have bpy (4.5 LTS). The scene is imported with Blender's own
 glTF importer, exactly as a Blender user would, and rendered with Cycles on
@@ -110,14 +111,18 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)
-    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--spp", type=int, default=256, help="samples per pixel for every layer")
+    ap.add_argument("--spp-face", type=int, help="override --spp for face.exr")
+    ap.add_argument("--spp-edge", type=int, help="override --spp for edge.exr (thin fillets need the most)")
+    ap.add_argument("--spp-full", type=int, help="override --spp for full.exr")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--layers", default=",".join(LAYERS), help="comma-separated subset of face,edge,full")
     args = ap.parse_args(argv)
     layers = [l for l in args.layers.split(",") if l]
     if any(l not in LAYERS for l in layers):
         ap.error(f"--layers: each must be one of {', '.join(LAYERS)}")
-    if not (1 <= args.width <= 8192 and 1 <= args.height <= 8192 and args.spp >= 1):
+    spp = {l: getattr(args, f"spp_{l}") or args.spp for l in LAYERS}
+    if not (1 <= args.width <= 8192 and 1 <= args.height <= 8192 and min(spp.values()) >= 1):
         ap.error("resolution must be 1..8192 and --spp at least 1")
     try:
         edges_by_mesh = ann.read_annotation(args.scene)
@@ -126,7 +131,7 @@ def main(argv=None):
         return 2
     os.makedirs(args.out, exist_ok=True)
     scene = import_scene(args.scene)
-    render.configure(scene, args.width, args.height, args.spp, args.seed)
+    render.configure(scene, args.width, args.height, spp["face"], args.seed)
     cam = scene.camera
     if cam is None:
         print(f"error: {args.scene}: the scene has no camera", file=sys.stderr)
@@ -136,12 +141,13 @@ def main(argv=None):
         "blender": bpy.app.version_string,
         "width": args.width,
         "height": args.height,
-        "spp": args.spp,
+        "spp": spp,
         "seed": args.seed,
         "times": {},
         "fillets": [],
     }
     if "face" in layers:
+        scene.cycles.samples = spp["face"]
         t = time.perf_counter()
         render.render_to(scene, os.path.join(os.path.abspath(args.out), "face.exr"))
         record["times"]["face"] = time.perf_counter() - t
@@ -161,7 +167,7 @@ def main(argv=None):
             info = fillets.apply_fillets(obj, edges, material_index=slots[obj.name])
             error, measured = fillets.measure_radius(obj, edges, slots[obj.name])
             info["radius_relative_error"] = error
-            info["radius_vertices_measured"] = measured
+            info["radius_edges_measured"] = measured
             info["edges"] = len(edges)
             infos.append(info)
     record["fillets"] = infos
@@ -173,6 +179,7 @@ def main(argv=None):
             continue
         for obj, _ in placements:
             render.set_layer_materials(obj, originals[obj.name], slots[obj.name], layer)
+        scene.cycles.samples = spp[layer]
         t = time.perf_counter()
         render.render_to(scene, os.path.join(os.path.abspath(args.out), f"{layer}.exr"))
         record["times"][layer] = time.perf_counter() - t

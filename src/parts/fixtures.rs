@@ -89,3 +89,95 @@ pub fn write_fixtures(dir: &std::path::Path) -> crate::Result<Vec<std::path::Pat
     }
     Ok(written)
 }
+
+/// The Cycles comparison scenes kept in `fixtures/comparison/`: (name,
+/// scene). Each sets its fillet radius through node extras
+/// (`edgeflux_radius`), so that annotating with the defaults reproduces it.
+/// Between them they cover point, spot and directional lights, metal and
+/// dielectric, cast shadows, convex and concave, 90° and 60° edges, and
+/// fillets from sub-pixel to several pixels wide at the resolutions in
+/// `fixtures/comparison/scenes.json`.
+pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
+    let radius = |r: f32| Some(serde_json::json!({ "edgeflux_radius": r }));
+    // The paper's figure: a cube under four point lights.
+    let mut cube = SceneSpec::new("cube_four_lights", box_part(Vec3::ONE));
+    cube.base_color = [0.9, 0.9, 0.9, 1.0];
+    cube.roughness = 0.35;
+    cube.view_direction = Vec3::new(1.0, 0.8, 1.3);
+    cube.node_extras = radius(0.03);
+    // Polished metal box whose fillets are about half a pixel wide at 160×120.
+    let mut subpixel = SceneSpec::new("box_subpixel", box_part(Vec3::new(1.0, 0.8, 0.6)));
+    subpixel.roughness = 0.15;
+    subpixel.node_extras = radius(0.007);
+    // L-bracket: a concave edge, a sun casting the upright's shadow on the
+    // foot, and a point light; blue dielectric.
+    let mut bracket = SceneSpec::new("l_bracket_sun", l_bracket(1.2, 1.0, 0.25, 0.8));
+    bracket.base_color = [0.1, 0.25, 0.6, 1.0];
+    bracket.metallic = 0.0;
+    bracket.roughness = 0.3;
+    bracket.view_direction = Vec3::new(1.2, 0.9, 1.0);
+    bracket.lights = vec![
+        Light::Directional {
+            direction: Vec3::new(0.5, -0.8, -0.35),
+            lux: 683.0 * 3.0,
+        },
+        Light::Point {
+            position: Vec3::new(2.5, 2.0, 3.0),
+            candela: 683.0 * 10.0,
+        },
+    ];
+    bracket.node_extras = radius(0.02);
+    // Hexagonal prism: 60° side edges with fillets several pixels wide.
+    let mut hex = SceneSpec::new("hex_prism", hex_prism(1.0, 0.6));
+    hex.base_color = [0.95, 0.75, 0.45, 1.0];
+    hex.roughness = 0.3;
+    hex.view_direction = Vec3::new(0.9, 1.2, 1.0);
+    hex.node_extras = radius(0.05);
+    // Red plastic stepped shaft under a spot light.
+    let mut shaft = SceneSpec::new(
+        "spot_dielectric",
+        stepped_shaft(&[(0.3, 0.5), (0.22, 0.8), (0.15, 0.6)], 64),
+    );
+    shaft.base_color = [0.6, 0.05, 0.04, 1.0];
+    shaft.metallic = 0.0;
+    shaft.roughness = 0.25;
+    shaft.view_direction = Vec3::new(1.0, 0.7, 1.2);
+    shaft.lights = vec![Light::Spot {
+        position: Vec3::new(1.2, 2.6, 1.8),
+        target: Vec3::new(0.0, 0.0, 0.9),
+        candela: 683.0 * 40.0,
+        inner: 0.35,
+        outer: 0.55,
+    }];
+    shaft.node_extras = radius(0.015);
+    vec![
+        ("cube_four_lights", cube),
+        ("box_subpixel", subpixel),
+        ("l_bracket_sun", bracket),
+        ("hex_prism", hex),
+        ("spot_dielectric", shaft),
+    ]
+}
+
+/// Write every comparison scene into `dir` as `NAME.glb`, annotated with
+/// the default settings; returns the paths written.
+pub fn write_comparison_scenes(dir: &std::path::Path) -> crate::Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|source| crate::Error::Write {
+        file: dir.to_path_buf(),
+        source,
+    })?;
+    let mut written = Vec::new();
+    for (name, spec) in comparison_scenes() {
+        let path = dir.join(format!("{name}.glb"));
+        write_scene(&spec, &path)?;
+        crate::annotate_file(
+            &path,
+            &path,
+            &crate::ReadOptions::default(),
+            &crate::AnnotateOptions::default(),
+            &crate::write::WriteOptions { in_place: true },
+        )?;
+        written.push(path);
+    }
+    Ok(written)
+}

@@ -10,7 +10,9 @@
 mod fixtures;
 mod scene;
 
-pub use fixtures::{demo_scene, fixture_scenes, write_fixtures};
+pub use fixtures::{
+    comparison_scenes, demo_scene, fixture_scenes, write_comparison_scenes, write_fixtures,
+};
 
 pub use scene::{write_scene, Light, SceneSpec};
 
@@ -224,6 +226,16 @@ pub fn hex_nut(flats: f32, hole_radius: f32, thickness: f32, segments: usize) ->
         .collect();
     let hole = circle(Vec2::ZERO, hole_radius, segments);
     extrude(&outer, &[hole], thickness, SMOOTH_DEG)
+}
+
+/// A hexagonal prism (across-flats `flats`, height `height` along z): six
+/// 60° side edges and twelve 90° rims.
+pub fn hex_prism(flats: f32, height: f32) -> PartMesh {
+    let corner = flats / 2.0 / (PI / 6.0).cos();
+    let outer: Vec<Vec2> = (0..6)
+        .map(|i| corner * Vec2::from_angle(PI / 6.0 + i as f32 * PI / 3.0))
+        .collect();
+    extrude(&outer, &[], height, SMOOTH_DEG)
 }
 
 /// A rectangular plate with round holes at the given centres.

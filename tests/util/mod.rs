@@ -16,7 +16,7 @@ pub fn fixture(rel: &str) -> PathBuf {
 /// Every fixture part and Blender export, at least `min` of them.
 pub fn fixture_scenes(min: usize) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    for dir in ["parts", "blender"] {
+    for dir in ["parts", "blender", "comparison"] {
         let Ok(entries) = std::fs::read_dir(fixture(dir)) else {
             continue;
         };

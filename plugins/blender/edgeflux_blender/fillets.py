@@ -149,52 +149,49 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
 
 
 def measure_radius(obj, edges, material_index):
-    """Measure the fillets the modifier made: for every vertex of a fillet
-    face (material `material_index`) that lies along the cylindrical part of
-    an exact (90°) edge, its distance to that edge's fillet axis, relative to
-    the annotated radius. Returns (max relative error, vertices measured)."""
+    """Measure the fillets the modifier made. For each exact (90°) edge, cut
+    the fillet faces (material `material_index`) with the plane through the
+    edge's midpoint, perpendicular to it: the cut points near the edge must
+    lie at the annotated radius from the fillet's axis. Returns (largest
+    relative error, number of edges measured)."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     evaluated = obj.evaluated_get(depsgraph).to_mesh()
     verts = np.array([v.co[:] for v in evaluated.vertices], dtype=np.float64)
-    on_fillet = np.zeros(len(verts), dtype=bool)
+    fillet_edges = set()
     for poly in evaluated.polygons:
         if poly.material_index == material_index:
-            on_fillet[list(poly.vertices)] = True
+            fillet_edges.update(poly.edge_keys)
     obj.evaluated_get(depsgraph).to_mesh_clear()
-    pts = verts[on_fillet]
+    if not fillet_edges:
+        return float("inf"), 0
+    pairs = np.array(sorted(fillet_edges), dtype=np.int64)
+    a, b = verts[pairs[:, 0]], verts[pairs[:, 1]]
     exact = np.abs(edges.angle - math.pi / 2) <= EXACT_ANGLE_TOLERANCE
     p0 = gltf_to_blender(edges.p0)
     p1 = gltf_to_blender(edges.p1)
     na = gltf_to_blender(edges.normal_a)
     nb = gltf_to_blender(edges.normal_b)
     worst, measured = 0.0, 0
-    best_err = np.full(len(pts), np.inf)
     for k in np.nonzero(exact)[0]:
         r = float(edges.radius[k])
         if r <= 0:
             continue
         t = p1[k] - p0[k]
-        length = np.linalg.norm(t)
-        t /= length
+        t /= np.linalg.norm(t)
+        mid = 0.5 * (p0[k] + p1[k])
         bis = na[k] + nb[k]
         bis /= np.linalg.norm(bis)
         half = float(edges.angle[k]) / 2
         sign = 1.0 if edges.concave[k] else -1.0
-        axis0 = p0[k] + sign * bis * r / math.cos(half)
-        offset = r * math.tan(half)
-        rel = pts - axis0
-        along = rel @ t
-        # The cylindrical part spans [offset, length − offset] along the
-        # edge; its end rings (where the corner patches start) are included.
-        slack = 1e-5 * max(length, r)
-        inside = (along >= offset - slack) & (along <= length - offset + slack)
-        radial = np.linalg.norm(rel - np.outer(along, t), axis=1)
-        err = np.abs(radial - r) / r
-        # Each vertex belongs to the edge whose axis it is nearest to.
-        near = inside & (np.abs(radial - r) < 0.5 * r)
-        best_err[near] = np.minimum(best_err[near], err[near])
-    finite = np.isfinite(best_err)
-    if finite.any():
-        worst = float(np.max(best_err[finite]))
-        measured = int(finite.sum())
+        axis = mid + sign * bis * r / math.cos(half)
+        da, db = (a - mid) @ t, (b - mid) @ t
+        crossing = (da * db < 0) & (np.abs(da - db) > 0)
+        u = da[crossing] / (da[crossing] - db[crossing])
+        cut = a[crossing] + (b[crossing] - a[crossing]) * u[:, None]
+        near = np.linalg.norm(cut - mid, axis=1) <= 2.0 * r / math.cos(half)
+        if not near.any():
+            continue
+        radial = np.linalg.norm(cut[near] - axis, axis=1)
+        worst = max(worst, float(np.max(np.abs(radial - r)) / r))
+        measured += 1
     return worst, measured
