@@ -20,7 +20,9 @@ denoising, no clamping, fixed seed) three times:
 Each EXR has float R, G, B channels in the default layer. DIR/reference.json
 records the settings, the fillets (which edges are only approximate: the
 Bevel modifier's profile is a circle only at 90°), render times and the
-measured fillet radius; DIR/mask_corners.png and DIR/mask_approximate.png
+measured fillet radius; DIR/edge_ids.exr (channel id) numbers the pixels
+of each visible fillet (annotated edge k of the file is k + 1), for per-edge
+band flux; DIR/mask_corners.png and DIR/mask_approximate.png
 mark the pixels that strict per-pixel checks leave out (around projected
 corners, where Cycles cannot converge the glints, and around approximate
 edges).
@@ -105,6 +107,79 @@ def masks(scene, cam, placements, info):
     return corners, approximate
 
 
+def edge_id_map(scene, cam, placements, samples_per_edge=16):
+    """The edge-id AOV of the bevelled scene: each pixel within a fillet's
+    projected width (+1 px) of a visible stretch of annotated edge k gets
+    id k + 1, numbered over the annotated meshes in file order; the nearest
+    edge wins. Visibility is a ray from the camera to the middle of the
+    fillet surface, at `samples_per_edge` points along each edge."""
+    w, h = scene.render.resolution_x, scene.render.resolution_y
+    yy, xx = np.mgrid[0:h, 0:w] + 0.5
+    best = np.full((h, w), np.inf)
+    ids = np.zeros((h, w), np.float32)
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    origin = cam.matrix_world.translation
+    first_id = {}
+    next_id = 1
+    for obj, edges in placements:
+        if edges.mesh_index not in first_id:
+            first_id[edges.mesh_index] = next_id
+            next_id += len(edges)
+    for obj, edges in placements:
+        m = obj.matrix_world
+        p0 = ann.gltf_to_blender(edges.p0)
+        p1 = ann.gltf_to_blender(edges.p1)
+        na = ann.gltf_to_blender(edges.normal_a)
+        nb = ann.gltf_to_blender(edges.normal_b)
+        for k in range(len(edges)):
+            r = float(edges.radius[k])
+            half = float(edges.angle[k]) / 2.0
+            bis = na[k] + nb[k]
+            bis = bis / max(np.linalg.norm(bis), 1e-12)
+            # The middle of the fillet: r(1/cos(θ/2) − 1) inside a convex
+            # sharp edge, as far outside a concave one.
+            inset = r * (1.0 / math.cos(half) - 1.0)
+            shift = (-bis * inset) if not edges.concave[k] else (bis * inset)
+            ts = (np.arange(samples_per_edge) + 0.5) / samples_per_edge
+            visible = []
+            for t in ts:
+                local = p0[k] + t * (p1[k] - p0[k]) + shift
+                target = m @ Vector(local)
+                direction = target - origin
+                dist = direction.length
+                hit, loc, *_ = scene.ray_cast(depsgraph, origin, direction.normalized(), distance=dist * (1 + 1e-6))
+                visible.append((not hit) or (loc - origin).length >= dist - max(4.0 * r, 1e-5 * dist))
+            for i, t in enumerate(ts):
+                if not visible[i]:
+                    continue
+                t0, t1 = t - 0.5 / samples_per_edge, t + 0.5 / samples_per_edge
+                a = m @ Vector(p0[k] + t0 * (p1[k] - p0[k]))
+                b = m @ Vector(p0[k] + t1 * (p1[k] - p0[k]))
+                (ax, ay), (bx, by) = project(scene, cam, a), project(scene, cam, b)
+                reach = 1.0 + float(edges.tangent_offset[k]) / min(pixel_footprint(scene, cam, a), pixel_footprint(scene, cam, b))
+                lo_x, hi_x = int(max(0, min(ax, bx) - reach - 1)), int(min(w, max(ax, bx) + reach + 2))
+                lo_y, hi_y = int(max(0, min(ay, by) - reach - 1)), int(min(h, max(ay, by) + reach + 2))
+                if lo_x >= hi_x or lo_y >= hi_y:
+                    continue
+                px, py = xx[lo_y:hi_y, lo_x:hi_x], yy[lo_y:hi_y, lo_x:hi_x]
+                dx, dy = bx - ax, by - ay
+                length2 = max(dx * dx + dy * dy, 1e-12)
+                u = np.clip(((px - ax) * dx + (py - ay) * dy) / length2, 0.0, 1.0)
+                d = np.hypot(px - (ax + u * dx), py - (ay + u * dy))
+                window = best[lo_y:hi_y, lo_x:hi_x]
+                take = (d <= reach) & (d < window)
+                window[take] = d[take]
+                ids[lo_y:hi_y, lo_x:hi_x][take] = first_id[edges.mesh_index] + k
+    return ids
+
+
+def write_id_exr(path, ids):
+    import OpenEXR
+
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    OpenEXR.File(header, {"id": ids.astype(np.float32)}).write(path)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scene")
@@ -183,6 +258,7 @@ def main(argv=None):
         t = time.perf_counter()
         render.render_to(scene, os.path.join(os.path.abspath(args.out), f"{layer}.exr"))
         record["times"][layer] = time.perf_counter() - t
+    write_id_exr(os.path.join(args.out, "edge_ids.exr"), edge_id_map(scene, cam, placements))
     corners, approximate = masks(scene, cam, placements, infos[0] if len(infos) == 1 else {"approximate": []})
     write_gray_png(os.path.join(args.out, "mask_corners.png"), corners)
     write_gray_png(os.path.join(args.out, "mask_approximate.png"), approximate)

@@ -153,12 +153,15 @@ def render_with_noise(name, cfg, out):
     record the noise. Returns the reference record."""
     scene_path = os.path.join(COMPARISON, cfg["scene"])
     w, h, spp, seed = cfg["width"], cfg["height"], cfg["spp"], cfg["seed"]
+    # The key is taken before rendering, so that sources edited meanwhile
+    # make the result stale rather than mislabelled.
+    key = reference_hash(scene_path, w, h, spp, seed)
     t = time.perf_counter()
     record = render_reference(scene_path, out, w, h, spp, seed)
     with tempfile.TemporaryDirectory() as second:
         render_reference(scene_path, second, w, h, spp, seed + 1)
         record["noise"] = noise_of(out, second)
-    record["hash"] = reference_hash(scene_path, w, h, spp, seed)
+    record["hash"] = key
     record["render_seconds"] = time.perf_counter() - t
     with open(os.path.join(out, "reference.json"), "w") as f:
         json.dump(record, f, indent=2, sort_keys=True)

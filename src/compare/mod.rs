@@ -156,8 +156,10 @@ pub struct Comparison {
     /// Pixels left out by the masks.
     pub excluded_pixels: usize,
     pub masks: Vec<String>,
-    /// Per-edge band flux, when OURS has an edge-id channel.
+    /// Per-edge band flux (edge layer), when edge ids are known.
     pub bands: Option<Vec<EdgeFlux>>,
+    /// Where the edge ids came from.
+    pub edge_ids_source: Option<String>,
     pub checks: Vec<Check>,
     pub ok: bool,
     #[serde(skip)]
@@ -259,7 +261,39 @@ pub fn compare(ours: &Path, reference: &Path, options: &CompareOptions) -> Resul
     let open: Vec<bool> = excluded.iter().map(|e| !e).collect();
     let m = metrics::compare(&ours_rgb, &ref_rgb, Some(&strict));
     let all = metrics::compare(&ours_rgb, &ref_rgb, Some(&open));
-    let bands = edge_ids(&our_channels).map(|ids| band_flux(&ours_rgb, &ref_rgb, ids, Some(&open)));
+    // Edge ids: our edge-id AOV, else the reference directory's
+    // edge_ids.exr (each visible fillet's pixels, from reference.py).
+    let reference_ids = if reference.is_dir() && reference.join("edge_ids.exr").exists() {
+        let ids = read_channels(&reference.join("edge_ids.exr"))?;
+        if (ids.width, ids.height) != (w, h) {
+            return Err(Error::Invalid {
+                file: reference.join("edge_ids.exr"),
+                path: "resolution".into(),
+                message: format!("is {}×{} but the images are {w}×{h}", ids.width, ids.height),
+            });
+        }
+        ids.channel("id")
+            .cloned()
+            .map(|v| (v, reference.join("edge_ids.exr").display().to_string()))
+    } else {
+        None
+    };
+    let (ids, edge_ids_source) = match edge_ids(&our_channels) {
+        Some(ids) => (
+            Some(ids.clone()),
+            Some(format!("{} (edgeid)", ours.display())),
+        ),
+        None => match reference_ids {
+            Some((v, source)) => (Some(v), Some(source)),
+            None => (None, None),
+        },
+    };
+    let bands = if layer == Layer::Edge {
+        ids.as_ref()
+            .map(|ids| band_flux(&ours_rgb, &ref_rgb, ids, Some(&open)))
+    } else {
+        None
+    };
 
     let t = &options.tolerances;
     let mut checks = Vec::new();
@@ -310,6 +344,7 @@ pub fn compare(ours: &Path, reference: &Path, options: &CompareOptions) -> Resul
         excluded_pixels: excluded.iter().filter(|e| **e).count(),
         masks: masks.iter().map(|p| p.display().to_string()).collect(),
         bands,
+        edge_ids_source,
         checks,
         ok,
         images: Some((ours_rgb, ref_rgb, excluded)),
@@ -351,10 +386,15 @@ pub fn format_comparison(c: &Comparison) -> String {
     }
     match &c.bands {
         Some(b) => {
-            let _ = writeln!(s, "  per-edge band flux: {} edges", b.len());
+            let _ = writeln!(
+                s,
+                "  per-edge band flux: {} edges (ids from {})",
+                b.len(),
+                c.edge_ids_source.as_deref().unwrap_or("?")
+            );
         }
         None => {
-            let _ = writeln!(s, "  per-edge band flux: n/a (no edge-id channel in ours)");
+            let _ = writeln!(s, "  per-edge band flux: n/a (no edge ids: neither an edgeid channel in ours nor a reference edge_ids.exr)");
         }
     }
     for k in &c.checks {

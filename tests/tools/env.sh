@@ -42,3 +42,14 @@ fi
 export EDGEFLUX_CACHE
 export EDGEFLUX_BPY_PYTHON="$_venv/bin/python"
 export EDGEFLUX_NODE_MODULES="$_npm/node_modules"
+# Headless Chromium for the report screenshot test (Debian's package).
+if ! command -v chromium >/dev/null 2>&1; then
+  if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+    echo "== installing chromium (Debian package) for the report test" >&2
+    apt-get update -qq >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >&2
+  else
+    echo "tests/run.sh: chromium is needed for the report test (apt-get install chromium)" >&2
+    exit 2
+  fi
+fi
+export EDGEFLUX_CHROMIUM="$(command -v chromium)"
