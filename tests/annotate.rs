@@ -259,13 +259,28 @@ fn everything_else_in_the_file_survives() {
         }
         let (b, a) = (list(&before, "meshes"), list(&after, "meshes"));
         for (mb, ma) in b.iter().zip(&a) {
-            let mut ma = ma.clone();
-            let extras = ma["extras"].as_object_mut().unwrap();
-            assert!(extras.shift_remove("edgeflux_v1").is_some());
-            if extras.is_empty() && mb.get("extras").is_none() {
-                ma.as_object_mut().unwrap().shift_remove("extras");
-            }
-            assert_eq!(mb, &ma, "{}: mesh changed beyond our key", file.display());
+            // Compare both without our key (an annotated input has it too).
+            let strip = |m: &Value, had_extras: bool| {
+                let mut m = m.clone();
+                if let Some(extras) = m.get_mut("extras").and_then(Value::as_object_mut) {
+                    extras.shift_remove("edgeflux_v1");
+                    if extras.is_empty() && !had_extras {
+                        m.as_object_mut().unwrap().shift_remove("extras");
+                    }
+                }
+                m
+            };
+            assert!(ma.pointer("/extras/edgeflux_v1").is_some());
+            let had = mb.get("extras").is_some_and(|e| {
+                e.as_object()
+                    .is_some_and(|o| o.keys().any(|k| k != "edgeflux_v1"))
+            });
+            assert_eq!(
+                strip(mb, had),
+                strip(ma, had),
+                "{}: mesh changed beyond our key",
+                file.display()
+            );
         }
         let original = &before.buffers[0][..before.root.buffers[0].byte_length.0 as usize];
         assert_eq!(
@@ -444,4 +459,35 @@ fn points_and_lines_are_skipped_with_a_warning() {
         stderr.contains("meshes[0].primitives[1]") && stderr.contains("LINES"),
         "{stderr}"
     );
+}
+
+/// The committed fixtures are what the generators make now, so a change to
+/// the parts, the scene writer or annotate cannot leave them (and the Cycles
+/// references keyed on them) silently stale.
+#[test]
+fn committed_fixtures_match_their_generators() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut checked = 0;
+    let parts = edgeflux::parts::write_fixtures(&dir.path().join("parts")).unwrap();
+    let comparison =
+        edgeflux::parts::write_comparison_scenes(&dir.path().join("comparison")).unwrap();
+    for (set, files) in [("parts", parts), ("comparison", comparison)] {
+        for fresh in files {
+            let name = fresh.file_name().unwrap().to_str().unwrap().to_string();
+            let committed = fixture(&format!("{set}/{name}"));
+            assert_eq!(
+                std::fs::read(&fresh).unwrap(),
+                std::fs::read(&committed).unwrap_or_default(),
+                "{} differs from its generator: run `edgeflux fixtures fixtures/{set}{}`",
+                committed.display(),
+                if set == "comparison" {
+                    " --comparison"
+                } else {
+                    ""
+                }
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 11, "checked {checked} fixtures");
 }
