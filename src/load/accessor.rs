@@ -228,32 +228,31 @@ fn decode<T: Copy + Default>(
             return Err(err("sparse indices have an invalid componentType".into()));
         };
         let isize_ = component_size(index_type.0);
-        let (ibytes, _) = view_bytes(
-            doc,
-            sparse.indices.buffer_view.value(),
-            &format!("{here}.sparse.indices"),
-        )?;
+        // The bytes of the sparse indices and values, checked to be there.
+        let window = |view: usize, offset: usize, needed: usize, what: &str| -> Result<&[u8]> {
+            let (bytes, _) = view_bytes(doc, view, &format!("{here}.sparse.{what}"))?;
+            if offset as u128 + needed as u128 > bytes.len() as u128 {
+                return Err(err(format!(
+                    "sparse {what} need {needed} bytes past offset {offset} but the view has {}",
+                    bytes.len()
+                )));
+            }
+            Ok(bytes)
+        };
         let ioffset = sparse.indices.byte_offset.0 as usize;
-        if ioffset as u128 + (n * isize_) as u128 > ibytes.len() as u128 {
-            return Err(err(format!(
-                "sparse indices need {} bytes past offset {ioffset} but the view has {}",
-                n * isize_,
-                ibytes.len()
-            )));
-        }
-        let (vbytes, _) = view_bytes(
-            doc,
-            sparse.values.buffer_view.value(),
-            &format!("{here}.sparse.values"),
+        let ibytes = window(
+            sparse.indices.buffer_view.value(),
+            ioffset,
+            n * isize_,
+            "indices",
         )?;
         let voffset = sparse.values.byte_offset.0 as usize;
-        if voffset as u128 + (n * elem) as u128 > vbytes.len() as u128 {
-            return Err(err(format!(
-                "sparse values need {} bytes past offset {voffset} but the view has {}",
-                n * elem,
-                vbytes.len()
-            )));
-        }
+        let vbytes = window(
+            sparse.values.buffer_view.value(),
+            voffset,
+            n * elem,
+            "values",
+        )?;
         let mut previous: Option<u64> = None;
         for s in 0..n {
             let target = read_uint(ibytes, ioffset + s * isize_, index_type.0) as u64;
@@ -318,16 +317,8 @@ pub fn read_uints(
     width: usize,
 ) -> Result<Decoded<u32>> {
     let here = format!("{json_path} (accessors[{index}])");
-    if let Some(accessor) = doc.root.accessors.get(index) {
-        let ok = matches!(
-            accessor.component_type,
-            Checked::Valid(gltf::json::accessor::GenericComponentType(
-                ComponentType::U8 | ComponentType::U16 | ComponentType::U32
-            ))
-        );
-        if !ok {
-            return Err(doc.invalid(&here, "expected unsigned integer components".into()));
-        }
+    if !is_unsigned(doc, index) {
+        return Err(doc.invalid(&here, "expected unsigned integer components".into()));
     }
     let decoded = decode(doc, index, json_path, |bytes, at, c, _| {
         read_uint(bytes, at, c)
@@ -347,22 +338,32 @@ pub fn read_uints(
 /// Decode an index accessor (unsigned byte, short or int scalars).
 pub fn read_indices(doc: &Document, index: usize, json_path: &str) -> Result<Vec<u32>> {
     let here = format!("{json_path} (accessors[{index}])");
-    if let Some(accessor) = doc.root.accessors.get(index) {
-        let ok = matches!(
-            accessor.component_type,
-            Checked::Valid(gltf::json::accessor::GenericComponentType(
-                ComponentType::U8 | ComponentType::U16 | ComponentType::U32
-            ))
-        );
-        if !ok || accessor.type_ != Checked::Valid(Type::Scalar) {
-            return Err(doc.invalid(
-                &here,
-                "indices must be unsigned byte, short or int scalars".into(),
-            ));
-        }
+    let scalar = doc
+        .root
+        .accessors
+        .get(index)
+        .is_none_or(|a| a.type_ == Checked::Valid(Type::Scalar));
+    if !is_unsigned(doc, index) || !scalar {
+        return Err(doc.invalid(
+            &here,
+            "indices must be unsigned byte, short or int scalars".into(),
+        ));
     }
     let decoded = decode(doc, index, json_path, |bytes, at, c, _| {
         read_uint(bytes, at, c)
     })?;
     Ok(decoded.values)
+}
+
+/// True when accessor `index` has unsigned integer components (or does
+/// not exist: [`decode`] reports that, naming the place).
+fn is_unsigned(doc: &Document, index: usize) -> bool {
+    doc.root.accessors.get(index).is_none_or(|a| {
+        matches!(
+            a.component_type,
+            Checked::Valid(gltf::json::accessor::GenericComponentType(
+                ComponentType::U8 | ComponentType::U16 | ComponentType::U32
+            ))
+        )
+    })
 }
