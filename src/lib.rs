@@ -16,6 +16,7 @@ pub mod fillet;
 pub mod inspect;
 pub mod load;
 pub mod parts;
+pub mod shade;
 pub mod stored;
 pub mod weld;
 pub mod write;
