@@ -234,6 +234,8 @@ fn compare_report_opens_in_chromium() {
         .output()
         .unwrap();
     assert!(shot.exists(), "no screenshot:\n{}", show(&out));
+    let keep = root().join("target").join("report-screenshot.png");
+    let _ = std::fs::copy(&shot, &keep);
     let img = image::open(&shot).unwrap().to_rgb8();
     // The page is light grey; the images are black with bright edges and
     // the plot has blue points: count pixels of each kind.

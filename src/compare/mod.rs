@@ -166,10 +166,12 @@ pub struct Comparison {
     pub images: Option<(Rgb, Rgb, Vec<bool>)>,
 }
 
-/// Where a reference layer and its masks are.
+/// Where a reference layer and its masks are. The masks (corners and
+/// approximate fillets) concern the fillets, so the face layer, which has
+/// none, is compared over all its pixels.
 fn reference_source(reference: &Path, layer: Layer, use_masks: bool) -> (PathBuf, Vec<PathBuf>) {
     if reference.is_dir() {
-        let masks = if use_masks {
+        let masks = if use_masks && layer != Layer::Face {
             ["mask_corners.png", "mask_approximate.png"]
                 .iter()
                 .map(|m| reference.join(m))

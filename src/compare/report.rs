@@ -70,8 +70,9 @@ pub fn save_preview(file: &Path, img: &Rgb, exposure: f32) -> Result<()> {
     save_rgb8(file, img.width, img.height, data)
 }
 
-/// A false-colour difference: red where ours is brighter, blue where it is
-/// darker, full strength at ±`scale`; excluded pixels are shown in grey.
+/// A false-colour difference: black where the images agree, red where ours
+/// is brighter, blue where it is darker, full strength at ±`scale`;
+/// excluded pixels are shown in grey.
 pub fn save_difference(
     file: &Path,
     ours: &Rgb,
@@ -88,7 +89,7 @@ pub fn save_difference(
         let d = ((a[0] + a[1] + a[2]) - (b[0] + b[1] + b[2])) / 3.0 / scale;
         let t = d.clamp(-1.0, 1.0);
         let (r, bl) = if t >= 0.0 { (t, 0.0) } else { (0.0, -t) };
-        data.extend([srgb(r), srgb(0.15 * (1.0 - t.abs())), srgb(bl)]);
+        data.extend([srgb(r), 0, srgb(bl)]);
     }
     save_rgb8(file, ours.width, ours.height, data)
 }
@@ -168,11 +169,39 @@ pub fn write_report(dir: &Path, comparisons: &[Comparison]) -> Result<PathBuf> {
         html,
         "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>edgeflux compare</title>\n\
          <style>body{{font-family:sans-serif;margin:24px;background:#fafafa;color:#222}}\
-         .row{{display:flex;gap:12px;flex-wrap:wrap}} figure{{margin:0}} img{{image-rendering:pixelated;border:1px solid #ccc;background:#000}}\
+         .row{{display:flex;gap:12px;flex-wrap:nowrap}} figure{{margin:0}} img{{image-rendering:pixelated;border:1px solid #ccc;background:#000}}\
          table{{border-collapse:collapse;margin:8px 0 24px}} td,th{{border:1px solid #ccc;padding:4px 8px;text-align:right}}\
          .pass{{color:#176f2c;font-weight:bold}} .fail{{color:#b00020;font-weight:bold}}</style></head><body>\n\
          <h1>edgeflux against Cycles</h1>\n"
     );
+    let _ = writeln!(html, "<table><tr><th style=\"text-align:left\">layer</th><th>flux ratio</th><th>relative RMSE</th><th>RMSE, 3×3 blur</th><th>relative MAE</th><th>checks</th></tr>");
+    for c in comparisons {
+        let m = &c.metrics;
+        let verdict = if c.ok {
+            "<span class=\"pass\">pass</span>"
+        } else {
+            "<span class=\"fail\">FAIL</span>"
+        };
+        let _ = writeln!(
+            html,
+            "<tr><td style=\"text-align:left\"><a href=\"#{0}\">{0}</a></td><td>{1:.4}</td><td>{2:.4}</td><td>{3:.4}</td><td>{4:.4}</td><td>{verdict}</td></tr>",
+            c.layer.name(),
+            c.flux_ratio_unmasked_pixels,
+            m.rel_rmse,
+            m.rel_rmse_blur3,
+            m.rel_mae
+        );
+    }
+    let _ = writeln!(html, "</table>\n<h2>Per-edge flux</h2>");
+    match scatter_svg(comparisons)? {
+        Some(svg) => {
+            write_atomic(&dir.join("scatter.svg"), svg.as_bytes())?;
+            let _ = writeln!(html, "<figure><img src=\"scatter.svg\" width=\"400\" height=\"400\" alt=\"per-edge flux scatter\" style=\"background:#fff\"><figcaption>band flux of each edge, ours against Cycles; the line is equality</figcaption></figure>");
+        }
+        None => {
+            let _ = writeln!(html, "<p>No per-edge data: no edge ids (neither an edgeid channel in ours nor a reference edge_ids.exr).</p>");
+        }
+    }
     for c in comparisons {
         let Some((ours, reference, excluded)) = &c.images else {
             continue;
@@ -193,11 +222,12 @@ pub fn write_report(dir: &Path, comparisons: &[Comparison]) -> Result<PathBuf> {
         } else {
             "<span class=\"fail\">FAIL</span>"
         };
-        let scale = (2usize).max(640 / c.width.max(1)).min(4);
-        let (w, h) = (c.width * scale, c.height * scale);
+        // Three images side by side in about 1300 px, never below 1:1.
+        let w = c.width.max(420.min(c.width * 4));
+        let h = c.height * w / c.width.max(1);
         let _ = write!(
             html,
-            "<h2>{name} layer: {verdict}</h2>\n<p>ours: <code>{}</code><br>Cycles: <code>{}</code><br>{}×{} pixels, shown at the same exposure; \
+            "<h2 id=\"{name}\">{name} layer: {verdict}</h2>\n<p>ours: <code>{}</code><br>Cycles: <code>{}</code><br>{}×{} pixels, shown at the same exposure; \
              difference red where ours is brighter, blue where darker, grey where masked.</p>\n<div class=\"row\">\n",
             escape(&c.ours),
             escape(&c.reference),
@@ -248,19 +278,6 @@ pub fn write_report(dir: &Path, comparisons: &[Comparison]) -> Result<PathBuf> {
                 html,
                 "<p>{} pixels are left out of the checks (grey in the difference): around projected corners, where Cycles cannot converge the corner glints, and around edges whose Blender fillet is only approximate.</p>",
                 c.excluded_pixels
-            );
-        }
-    }
-    let _ = writeln!(html, "<h2>Per-edge flux</h2>");
-    match scatter_svg(comparisons)? {
-        Some(svg) => {
-            write_atomic(&dir.join("scatter.svg"), svg.as_bytes())?;
-            let _ = writeln!(html, "<figure><img src=\"scatter.svg\" width=\"480\" height=\"480\" alt=\"per-edge flux scatter\" style=\"background:#fff\"><figcaption>band flux of each edge, ours against Cycles; the line is equality</figcaption></figure>");
-        }
-        None => {
-            let _ = writeln!(
-                html,
-                "<p>No per-edge data: our file has no edge-id channel.</p>"
             );
         }
     }
