@@ -29,7 +29,6 @@ edges).
 """
 import argparse
 import json
-import math
 import os
 import sys
 import time
@@ -37,13 +36,9 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import bpy  # noqa: E402
-import numpy as np  # noqa: E402
-from bpy_extras.object_utils import world_to_camera_view  # noqa: E402
-from mathutils import Vector  # noqa: E402
 
 from edgeflux_blender import annotation as ann  # noqa: E402
-from edgeflux_blender import fillets, render  # noqa: E402
-from edgeflux_blender.png import write_gray_png  # noqa: E402
+from edgeflux_blender import fillets, masks, render  # noqa: E402
 
 LAYERS = ("face", "edge", "full")
 
@@ -54,130 +49,36 @@ def import_scene(path):
     return bpy.context.scene
 
 
-def pixel_footprint(scene, cam, world_point):
-    """World size of one pixel at `world_point` (perspective or ortho)."""
-    height = scene.render.resolution_y
-    if cam.data.type == "ORTHO":
-        scale = cam.data.ortho_scale
-        aspect = scene.render.resolution_x / height
-        return scale / max(aspect, 1.0) / height if cam.data.sensor_fit != "VERTICAL" else scale / height
-    depth = (cam.matrix_world.inverted() @ world_point).z
-    return 2.0 * abs(depth) * math.tan(cam.data.angle_y / 2.0) / height
-
-
-def project(scene, cam, world_point):
-    v = world_to_camera_view(scene, cam, world_point)
-    return v.x * scene.render.resolution_x, (1.0 - v.y) * scene.render.resolution_y
-
-
-def masks(scene, cam, placements, info):
-    """Masks of pixels to leave out of strict per-pixel checks."""
-    w, h = scene.render.resolution_x, scene.render.resolution_y
-    yy, xx = np.mgrid[0:h, 0:w] + 0.5
-    corners = np.zeros((h, w), dtype=bool)
-    approximate = np.zeros((h, w), dtype=bool)
+def approximate_by_mesh(placements, infos):
+    """Approximate edge indices per annotated mesh index."""
+    by_object = {info["object"]: info["approximate"] for info in infos}
+    out = {}
     for obj, edges in placements:
-        m = obj.matrix_world
-        p0 = ann.gltf_to_blender(edges.p0)
-        p1 = ann.gltf_to_blender(edges.p1)
-        # Corners: vertices where two or more filleted edges meet.
-        ends = np.round(np.concatenate([p0, p1]) / max(edges.weld_tolerance, 1e-9)).astype(np.int64)
-        _, inverse, counts = np.unique(ends, axis=0, return_inverse=True, return_counts=True)
-        points = np.concatenate([p0, p1])
-        seen = set()
-        for i in np.nonzero(counts[inverse.ravel()] >= 2)[0]:
-            key = int(inverse.ravel()[i])
-            if key in seen:
+        if obj.name in by_object:
+            out[edges.mesh_index] = by_object[obj.name]
+    return out
+
+
+def apply_all_fillets(edges_by_mesh):
+    """Bevel every annotated mesh; returns (placements, originals, slots, infos)."""
+    objects = fillets.find_mesh_objects(edges_by_mesh)
+    placements, originals, slots, infos = [], {}, {}, []
+    done = set()
+    for edges in edges_by_mesh:
+        for obj in objects.get(edges.mesh_index, []):
+            placements.append((obj, edges))
+            if obj.data.name in done:
                 continue
-            seen.add(key)
-            wp = m @ Vector(points[i])
-            x, y = project(scene, cam, wp)
-            near = [k for k in range(len(edges)) if np.allclose(p0[k], points[i]) or np.allclose(p1[k], points[i])]
-            reach_world = max(float(edges.tangent_offset[k]) for k in near) if near else 0.0
-            reach = 2.0 + 2.0 * reach_world / pixel_footprint(scene, cam, wp)
-            corners |= (xx - x) ** 2 + (yy - y) ** 2 <= reach ** 2
-        for k in info["approximate"]:
-            a, b = m @ Vector(p0[k]), m @ Vector(p1[k])
-            (ax, ay), (bx, by) = project(scene, cam, a), project(scene, cam, b)
-            reach = 2.0 + 2.0 * float(edges.tangent_offset[k]) / min(pixel_footprint(scene, cam, a), pixel_footprint(scene, cam, b))
-            dx, dy = bx - ax, by - ay
-            length2 = max(dx * dx + dy * dy, 1e-12)
-            t = np.clip(((xx - ax) * dx + (yy - ay) * dy) / length2, 0.0, 1.0)
-            approximate |= (xx - (ax + t * dx)) ** 2 + (yy - (ay + t * dy)) ** 2 <= reach ** 2
-    return corners, approximate
-
-
-def edge_id_map(scene, cam, placements, samples_per_edge=16):
-    """The edge-id AOV of the bevelled scene: each pixel within a fillet's
-    projected width (+1 px) of a visible stretch of annotated edge k gets
-    id k + 1, numbered over the annotated meshes in file order; the nearest
-    edge wins. Visibility is a ray from the camera to the middle of the
-    fillet surface, at `samples_per_edge` points along each edge."""
-    w, h = scene.render.resolution_x, scene.render.resolution_y
-    yy, xx = np.mgrid[0:h, 0:w] + 0.5
-    best = np.full((h, w), np.inf)
-    ids = np.zeros((h, w), np.float32)
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    origin = cam.matrix_world.translation
-    first_id = {}
-    next_id = 1
-    for obj, edges in placements:
-        if edges.mesh_index not in first_id:
-            first_id[edges.mesh_index] = next_id
-            next_id += len(edges)
-    for obj, edges in placements:
-        m = obj.matrix_world
-        p0 = ann.gltf_to_blender(edges.p0)
-        p1 = ann.gltf_to_blender(edges.p1)
-        na = ann.gltf_to_blender(edges.normal_a)
-        nb = ann.gltf_to_blender(edges.normal_b)
-        for k in range(len(edges)):
-            r = float(edges.radius[k])
-            half = float(edges.angle[k]) / 2.0
-            bis = na[k] + nb[k]
-            bis = bis / max(np.linalg.norm(bis), 1e-12)
-            # The middle of the fillet: r(1/cos(θ/2) − 1) inside a convex
-            # sharp edge, as far outside a concave one.
-            inset = r * (1.0 / math.cos(half) - 1.0)
-            shift = (-bis * inset) if not edges.concave[k] else (bis * inset)
-            ts = (np.arange(samples_per_edge) + 0.5) / samples_per_edge
-            visible = []
-            for t in ts:
-                local = p0[k] + t * (p1[k] - p0[k]) + shift
-                target = m @ Vector(local)
-                direction = target - origin
-                dist = direction.length
-                hit, loc, *_ = scene.ray_cast(depsgraph, origin, direction.normalized(), distance=dist * (1 + 1e-6))
-                visible.append((not hit) or (loc - origin).length >= dist - max(4.0 * r, 1e-5 * dist))
-            for i, t in enumerate(ts):
-                if not visible[i]:
-                    continue
-                t0, t1 = t - 0.5 / samples_per_edge, t + 0.5 / samples_per_edge
-                a = m @ Vector(p0[k] + t0 * (p1[k] - p0[k]))
-                b = m @ Vector(p0[k] + t1 * (p1[k] - p0[k]))
-                (ax, ay), (bx, by) = project(scene, cam, a), project(scene, cam, b)
-                reach = 1.0 + float(edges.tangent_offset[k]) / min(pixel_footprint(scene, cam, a), pixel_footprint(scene, cam, b))
-                lo_x, hi_x = int(max(0, min(ax, bx) - reach - 1)), int(min(w, max(ax, bx) + reach + 2))
-                lo_y, hi_y = int(max(0, min(ay, by) - reach - 1)), int(min(h, max(ay, by) + reach + 2))
-                if lo_x >= hi_x or lo_y >= hi_y:
-                    continue
-                px, py = xx[lo_y:hi_y, lo_x:hi_x], yy[lo_y:hi_y, lo_x:hi_x]
-                dx, dy = bx - ax, by - ay
-                length2 = max(dx * dx + dy * dy, 1e-12)
-                u = np.clip(((px - ax) * dx + (py - ay) * dy) / length2, 0.0, 1.0)
-                d = np.hypot(px - (ax + u * dx), py - (ay + u * dy))
-                window = best[lo_y:hi_y, lo_x:hi_x]
-                take = (d <= reach) & (d < window)
-                window[take] = d[take]
-                ids[lo_y:hi_y, lo_x:hi_x][take] = first_id[edges.mesh_index] + k
-    return ids
-
-
-def write_id_exr(path, ids):
-    import OpenEXR
-
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-    OpenEXR.File(header, {"id": ids.astype(np.float32)}).write(path)
+            done.add(obj.data.name)
+            originals[obj.name] = list(obj.data.materials)
+            slots[obj.name] = render.add_fillet_slot(obj)
+            info = fillets.apply_fillets(obj, edges, material_index=slots[obj.name])
+            error, measured = fillets.measure_radius(obj, edges, slots[obj.name])
+            info["radius_relative_error"] = error
+            info["radius_edges_measured"] = measured
+            info["edges"] = len(edges)
+            infos.append(info)
+    return placements, originals, slots, infos
 
 
 def main(argv=None):
@@ -228,23 +129,7 @@ def main(argv=None):
         record["times"]["face"] = time.perf_counter() - t
 
     # Bevel every annotated mesh.
-    objects = fillets.find_mesh_objects(edges_by_mesh)
-    placements, originals, slots, infos = [], {}, {}, []
-    done = set()
-    for edges in edges_by_mesh:
-        for obj in objects.get(edges.mesh_index, []):
-            placements.append((obj, edges))
-            if obj.data.name in done:
-                continue
-            done.add(obj.data.name)
-            originals[obj.name] = list(obj.data.materials)
-            slots[obj.name] = render.add_fillet_slot(obj)
-            info = fillets.apply_fillets(obj, edges, material_index=slots[obj.name])
-            error, measured = fillets.measure_radius(obj, edges, slots[obj.name])
-            info["radius_relative_error"] = error
-            info["radius_edges_measured"] = measured
-            info["edges"] = len(edges)
-            infos.append(info)
+    placements, originals, slots, infos = apply_all_fillets(edges_by_mesh)
     record["fillets"] = infos
     if not placements:
         print(f"error: {args.scene}: no Blender object uses an annotated mesh", file=sys.stderr)
@@ -258,11 +143,7 @@ def main(argv=None):
         t = time.perf_counter()
         render.render_to(scene, os.path.join(os.path.abspath(args.out), f"{layer}.exr"))
         record["times"][layer] = time.perf_counter() - t
-    write_id_exr(os.path.join(args.out, "edge_ids.exr"), edge_id_map(scene, cam, placements))
-    corners, approximate = masks(scene, cam, placements, infos[0] if len(infos) == 1 else {"approximate": []})
-    write_gray_png(os.path.join(args.out, "mask_corners.png"), corners)
-    write_gray_png(os.path.join(args.out, "mask_approximate.png"), approximate)
-    record["masked_pixels"] = {"corners": int(corners.sum()), "approximate": int(approximate.sum())}
+    record["masked_pixels"] = masks.write_all(scene, cam, placements, approximate_by_mesh(placements, infos), args.out)
     with open(os.path.join(args.out, "reference.json"), "w") as f:
         json.dump(record, f, indent=2, sort_keys=True)
         f.write("\n")

@@ -54,6 +54,16 @@ RENDER_SOURCES = [os.path.join(HERE, p) for p in (
     "edgeflux_blender/render.py",
     "edgeflux_blender/png.py",
 )]
+#: The files the masks and edge ids depend on (a cheaper, separate stage).
+MASK_SOURCES = [os.path.join(HERE, p) for p in (
+    "reference.py",
+    "reference_masks.py",
+    "edgeflux_blender/annotation.py",
+    "edgeflux_blender/fillets.py",
+    "edgeflux_blender/masks.py",
+    "edgeflux_blender/render.py",
+    "edgeflux_blender/png.py",
+)]
 
 
 def cache_root():
@@ -83,15 +93,16 @@ def spp_args(spp):
     return [x for layer in LAYERS for x in (f"--spp-{layer}", str(spp[layer]))]
 
 
-def reference_hash(scene_path, width, height, spp, seed):
-    """SHA-256 of everything a reference depends on."""
+def reference_hash(scene_path, width, height, spp, seed, sources=None):
+    """SHA-256 of everything a reference (or with `sources`, its masks)
+    depends on."""
     global _VERSION
     if _VERSION is None:
         _VERSION = blender_version()
     h = hashlib.sha256()
     with open(scene_path, "rb") as f:
         h.update(f.read())
-    for path in RENDER_SOURCES:
+    for path in sources or RENDER_SOURCES:
         h.update(os.path.relpath(path, HERE).encode())
         with open(path, "rb") as f:
             h.update(f.read())
@@ -109,6 +120,33 @@ def render_reference(scene_path, out, width, height, spp, seed, layers=LAYERS):
         raise RuntimeError(f"reference.py failed for {scene_path}:\n{run.stdout[-3000:]}\n{run.stderr[-3000:]}")
     with open(os.path.join(out, "reference.json")) as f:
         return json.load(f)
+
+
+def masks_hash(cfg):
+    return reference_hash(os.path.join(COMPARISON, cfg["scene"]), cfg["width"], cfg["height"], "masks", 0,
+                          sources=MASK_SOURCES)
+
+
+def ensure_masks(cfg, directory):
+    """Recompute a reference's masks and edge ids if their code changed;
+    returns True when they were recomputed."""
+    want = masks_hash(cfg)
+    path = os.path.join(directory, "masks.json")
+    try:
+        with open(path) as f:
+            if json.load(f).get("hash") == want:
+                return False
+    except (OSError, ValueError):
+        pass
+    cmd = [sys.executable, os.path.join(HERE, "reference_masks.py"), os.path.join(COMPARISON, cfg["scene"]),
+           "--out", directory, "--width", str(cfg["width"]), "--height", str(cfg["height"])]
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"reference_masks.py failed:\n{run.stdout[-2000:]}\n{run.stderr[-2000:]}")
+    with open(path, "w") as f:
+        json.dump({"hash": want}, f)
+        f.write("\n")
+    return True
 
 
 def exclusion_mask(ref_dir):
@@ -157,12 +195,16 @@ def render_with_noise(name, cfg, out):
     # make the result stale rather than mislabelled.
     key = reference_hash(scene_path, w, h, spp, seed)
     t = time.perf_counter()
+    mask_key = masks_hash(cfg)
     record = render_reference(scene_path, out, w, h, spp, seed)
     with tempfile.TemporaryDirectory() as second:
         render_reference(scene_path, second, w, h, spp, seed + 1)
         record["noise"] = noise_of(out, second)
     record["hash"] = key
     record["render_seconds"] = time.perf_counter() - t
+    with open(os.path.join(out, "masks.json"), "w") as f:
+        json.dump({"hash": mask_key}, f)
+        f.write("\n")
     with open(os.path.join(out, "reference.json"), "w") as f:
         json.dump(record, f, indent=2, sort_keys=True)
         f.write("\n")
@@ -180,6 +222,9 @@ def current_reference(name, cfg, render_if_missing=True):
         try:
             with open(os.path.join(directory, "reference.json")) as f:
                 if json.load(f).get("hash") == want:
+                    if ensure_masks(cfg, directory):
+                        print(f"*** {name}: masks and edge ids were older than their code; recomputed in {directory}",
+                              file=sys.stderr)
                     return directory, status
         except (OSError, ValueError):
             pass
