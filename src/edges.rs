@@ -327,6 +327,45 @@ mod tests {
     }
 
     #[test]
+    fn boundary_non_manifold_and_degenerate_are_counted_apart() {
+        let (p, t) = cube();
+        // An open box: drop the two triangles of the top face (z = 1).
+        let open: Vec<[u32; 3]> = t
+            .iter()
+            .copied()
+            .filter(|tri| !tri.iter().all(|&v| v >= 4))
+            .collect();
+        let d = detect(p.clone(), open, &DetectOptions::default());
+        assert_eq!((d.counts.boundary, d.counts.convex), (4, 8));
+        // A fin: a third face on the edge 0–1 makes it non-manifold.
+        let mut fin = p.clone();
+        fin.push(Vec3::new(0.5, -1.0, 0.0));
+        let mut t2 = t.clone();
+        t2.push([0, 1, 8]);
+        let d = detect(fin, t2, &DetectOptions::default());
+        assert_eq!(d.counts.non_manifold, 1);
+        assert_eq!(
+            d.counts.convex, 11,
+            "the edge with three faces is not filleted"
+        );
+        // A collinear sliver is ignored for normals and topology.
+        let mut sliver = p.clone();
+        sliver.push(Vec3::new(0.5, 0.0, 0.0));
+        let mut t3 = t.clone();
+        t3.push([0, 8, 1]);
+        let d = detect(
+            sliver,
+            t3,
+            &DetectOptions {
+                degenerate_height: 1e-6,
+                ..Default::default()
+            },
+        );
+        assert_eq!(d.counts.degenerate_triangles, 1);
+        assert_eq!(d.counts.convex, 12);
+    }
+
+    #[test]
     fn flipped_box_reports_concave() {
         let (p, mut t) = cube();
         for tri in &mut t {
