@@ -105,9 +105,12 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     cube.roughness = 0.35;
     cube.view_direction = Vec3::new(1.0, 0.8, 1.3);
     cube.node_extras = radius(0.03);
-    // Polished metal box whose fillets are about half a pixel wide at 160×120.
+    // Metal box whose fillets are about half a pixel wide at 160×120. Its
+    // roughness is 0.3: at 0.15 the highlights shrink to sub-pixel glints
+    // whose Cycles noise stayed at 4% of the total flux (full layer) even at
+    // 8192 samples, too much for a reference.
     let mut subpixel = SceneSpec::new("box_subpixel", box_part(Vec3::new(1.0, 0.8, 0.6)));
-    subpixel.roughness = 0.15;
+    subpixel.roughness = 0.3;
     subpixel.node_extras = radius(0.007);
     // L-bracket: a concave edge, a sun casting the upright's shadow on the
     // foot, and a point light; blue dielectric.
