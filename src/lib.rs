@@ -10,6 +10,7 @@
 
 pub mod annotate;
 pub mod compare;
+pub mod edge_pass;
 pub mod edges;
 pub mod error;
 pub mod fillet;

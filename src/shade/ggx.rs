@@ -169,6 +169,13 @@ pub fn albedo_lookup(mu: f64, alpha: f64) -> f64 {
     row(y0) * (1.0 - fy) + row(y0 + 1) * fy
 }
 
+/// The μ nodes of the table (k/31), where [`albedo_lookup`] has kinks.
+pub fn table_nodes() -> Vec<f64> {
+    (0..TABLE_SIZE)
+        .map(|k| k as f64 / (TABLE_SIZE - 1) as f64)
+        .collect()
+}
+
 /// The multiscatter compensation factor of a white (F = 1) lobe: 1/E(μo, α).
 pub fn multiscatter_factor(mu_o: f64, alpha: f64) -> f64 {
     1.0 / albedo_lookup(mu_o, alpha).max(1e-6)
