@@ -235,14 +235,15 @@ mod tests {
         assert!((a - PI / 4.0).abs() < 1e-12 && (b - PI / 2.0).abs() < 1e-12);
     }
 
-    /// The sweep of the issue: roughness 0.05–1, light and view directions
+    /// The sweep of the issue: node roughness ρ 0.05–1 (α = ρ² from 0.0025),
+    /// light and view directions
     /// all round, turning angles 10°–170°; relative error ≤ 1e-5 against
     /// adaptive quadrature at 1e-12.
     #[test]
     fn lobe_integral_matches_adaptive_quadrature() {
         let mut worst: f64 = 0.0;
         let mut checked = 0;
-        for &rho in &[0.05f64.sqrt(), 0.3, 0.5, 0.7, 1.0] {
+        for &rho in &[0.05f64, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0] {
             let alpha = rho * rho;
             for &turn_deg in &[10.0f64, 45.0, 90.0, 135.0, 170.0] {
                 let turn = turn_deg.to_radians();
