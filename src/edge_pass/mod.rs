@@ -1,4 +1,6 @@
 //! The edge pass: fillet highlights as a luminous wireframe (work in
-//! progress: the φ-integral of a fillet's specular lobe so far).
+//! progress: the φ-integral of a fillet's specular lobe, for GGX by
+//! quadrature and for the paper's cos^k lobe in closed form, so far).
 
+pub mod blinn;
 pub mod integral;
