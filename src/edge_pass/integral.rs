@@ -209,13 +209,7 @@ mod tests {
         adaptive(f, a, c, tol, depth - 1) + adaptive(f, c, b, tol, depth - 1)
     }
 
-    fn dir(theta: f64, phi: f64) -> DVec3 {
-        DVec3::new(
-            theta.sin() * phi.cos(),
-            theta.sin() * phi.sin(),
-            theta.cos(),
-        )
-    }
+    use crate::shade::ggx::spherical_direction as dir;
 
     #[test]
     fn visible_range_is_the_part_facing_both() {

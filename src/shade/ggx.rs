@@ -48,6 +48,15 @@ pub fn single_scatter(i: DVec3, o: DVec3, alpha: f64) -> f64 {
     distribution(h.z, alpha) * g2(ci, co, alpha) / (4.0 * ci * co)
 }
 
+/// The unit direction at polar angle `theta` from +z and azimuth `phi`.
+pub fn spherical_direction(theta: f64, phi: f64) -> DVec3 {
+    DVec3::new(
+        theta.sin() * phi.cos(),
+        theta.sin() * phi.sin(),
+        theta.cos(),
+    )
+}
+
 /// Gauss–Legendre nodes and weights on [0, 1] (Golub–Welsch by Newton on
 /// the Legendre recurrence).
 pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
@@ -185,13 +194,7 @@ pub fn multiscatter_factor(mu_o: f64, alpha: f64) -> f64 {
 mod tests {
     use super::*;
 
-    fn dir(theta: f64, phi: f64) -> DVec3 {
-        DVec3::new(
-            theta.sin() * phi.cos(),
-            theta.sin() * phi.sin(),
-            theta.cos(),
-        )
-    }
+    use super::spherical_direction as dir;
 
     #[test]
     fn gauss_legendre_integrates_polynomials_exactly() {
