@@ -64,32 +64,37 @@ fn nodes() -> &'static [(f64, f64)] {
     NODES.get_or_init(|| ggx::gauss_legendre(16))
 }
 
+/// The specular lobe integrated over the sweep.
+#[derive(Clone, Copy)]
+pub struct Lobe<'a> {
+    /// GGX roughness α (= ρ²).
+    pub alpha: f64,
+    /// F(H·L), constant over the sweep since H is.
+    pub fresnel: f64,
+    /// The multiscatter compensation M(N·V).
+    pub ms: &'a dyn Fn(f64) -> f64,
+    /// The values of N·V where `ms` is only piecewise smooth (the nodes of
+    /// a bilinear table).
+    pub ms_kinks: &'a [f64],
+}
+
 /// The integrand at φ: D(N·H) G2(N·L, N·V) F M(N·V), zero where the
-/// normal faces away from the light or the viewer.
-pub fn integrand(
-    sweep: &Sweep,
-    l: DVec3,
-    v: DVec3,
-    alpha: f64,
-    fresnel: f64,
-    ms: &dyn Fn(f64) -> f64,
-    phi: f64,
-) -> f64 {
+/// normal faces away from the light or the viewer. `h` is the half vector
+/// of `l` and `v`.
+pub fn integrand(sweep: &Sweep, l: DVec3, v: DVec3, h: DVec3, lobe: &Lobe, phi: f64) -> f64 {
     let n = phi.cos() * sweep.u + phi.sin() * sweep.w;
     let (nl, nv) = (n.dot(l), n.dot(v));
     if nl <= 0.0 || nv <= 0.0 {
         return 0.0;
     }
-    let h = (l + v).normalize();
-    ggx::distribution(n.dot(h), alpha) * ggx::g2(nl, nv, alpha) * fresnel * ms(nv)
+    ggx::distribution(n.dot(h), lobe.alpha)
+        * ggx::g2(nl, nv, lobe.alpha)
+        * lobe.fresnel
+        * (lobe.ms)(nv)
 }
 
 /// ∫ D G2 F M dφ over the visible part of the sweep, for unit `l` and `v`
-/// pointing away from the surface, GGX roughness `alpha` (= ρ²), Fresnel
-/// value `fresnel` = F(H·L) (constant over the sweep, since H is), and
-/// multiscatter factor `ms(N·V)`, whose kinks (the values of N·V where it
-/// is only piecewise smooth, such as the nodes of a bilinear table) are
-/// `ms_kinks`.
+/// pointing away from the surface.
 ///
 /// Pieces: the visible range is cut at φ_H and at φ_H ± w·(1, 2, 4, …),
 /// w = max(α, 1e-4)/|H⊥| the lobe's width in φ, and where N·V crosses a
@@ -97,21 +102,13 @@ pub fn integrand(
 /// below 1e-5 against adaptive quadrature over roughness 0.05–1 and turning
 /// angles 10°–170° (tested); without the kink cuts the table's corners cost
 /// up to 2.4e-4.
-pub fn lobe_integral(
-    sweep: &Sweep,
-    l: DVec3,
-    v: DVec3,
-    alpha: f64,
-    fresnel: f64,
-    ms: &dyn Fn(f64) -> f64,
-    ms_kinks: &[f64],
-) -> f64 {
+pub fn lobe_integral(sweep: &Sweep, l: DVec3, v: DVec3, lobe: &Lobe) -> f64 {
     let Some((a, b)) = visible_range(sweep, l, v) else {
         return 0.0;
     };
     let h = (l + v).normalize();
     let (phi_h, len_h) = across(sweep, h);
-    let width = alpha.max(1e-4) / len_h.max(1e-9);
+    let width = lobe.alpha.max(1e-4) / len_h.max(1e-9);
     // Breakpoints: the peak (moved next to [a, b]) and geometric steps out.
     let peak = phi_h + (2.0 * PI) * ((0.5 * (a + b) - phi_h) / (2.0 * PI)).round();
     let mut cuts = vec![a, b];
@@ -130,7 +127,7 @@ pub fn lobe_integral(
     // N·V = |V⊥| cos(φ − φ_V) crosses each kink at φ_V ± acos(kink/|V⊥|).
     let (phi_v, len_v) = across(sweep, v);
     let centre_v = phi_v + (2.0 * PI) * ((0.5 * (a + b) - phi_v) / (2.0 * PI)).round();
-    for &k in ms_kinks {
+    for &k in lobe.ms_kinks {
         if k > 0.0 && k < len_v {
             let off = (k / len_v).acos();
             for p in [centre_v - off, centre_v + off] {
@@ -142,7 +139,7 @@ pub fn lobe_integral(
     }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
-    let f = |phi: f64| integrand(sweep, l, v, alpha, fresnel, ms, phi);
+    let f = |phi: f64| integrand(sweep, l, v, h, lobe, phi);
     let mut sum = 0.0;
     for pair in cuts.windows(2) {
         let (lo, hi) = (pair[0], pair[1]);
@@ -239,6 +236,7 @@ mod tests {
         let mut checked = 0;
         for &rho in &[0.05f64, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0] {
             let alpha = rho * rho;
+            let kinks = ggx::table_nodes();
             for &turn_deg in &[10.0f64, 45.0, 90.0, 135.0, 170.0] {
                 let turn = turn_deg.to_radians();
                 let s = Sweep {
@@ -251,11 +249,18 @@ mod tests {
                         let l = dir(0.3 + 0.45 * i as f64, 0.2 + 1.1 * j as f64);
                         let v = dir(1.4 - 0.2 * j as f64, 1.7 + 0.9 * i as f64);
                         let ms = |nv: f64| ggx::multiscatter_factor(nv, alpha);
-                        let fast = lobe_integral(&s, l, v, alpha, 0.9, &ms, &ggx::table_nodes());
+                        let lobe = Lobe {
+                            alpha,
+                            fresnel: 0.9,
+                            ms: &ms,
+                            ms_kinks: &kinks,
+                        };
+                        let fast = lobe_integral(&s, l, v, &lobe);
                         let Some((a, b)) = visible_range(&s, l, v) else {
                             continue;
                         };
-                        let f = |phi: f64| integrand(&s, l, v, alpha, 0.9, &ms, phi);
+                        let h = (l + v).normalize();
+                        let f = |phi: f64| integrand(&s, l, v, h, &lobe, phi);
                         let reference = adaptive(&f, a, b, 1e-12, 40);
                         if reference > 1e-12 {
                             worst = worst.max(((fast - reference) / reference).abs());
