@@ -262,7 +262,8 @@ mod tests {
     /// orthographic camera, rendered with Multiscatter GGX and with GGX at
     /// the same seed; the per-pixel ratio is 1.0925577 at ρ = 0.5 and
     /// 1.0095940 at ρ = 0.3 (spread 1e-7). The commonly quoted 1.0925 and
-    /// 1.0100 are these, rounded. Tolerance 2e-5: Cycles' own table is a
+    /// 1.0100 are these, rounded. Rerun: `PYTHON plugins/blender/measure_cycles.py
+    /// multiscatter`. Tolerance 2e-5: Cycles' own table is a
     /// float32 Monte Carlo estimate printed to six decimals.
     #[test]
     fn multiscatter_factors_match_cycles() {
