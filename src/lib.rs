@@ -7,6 +7,8 @@
 //! Cycles reference. [`parts`] generates the CAD-like fixture
 //! parts and benchmark meshes.
 #![forbid(unsafe_code)]
+// Colour channels are indexed 0..3 in parallel arrays; the index form reads best.
+#![allow(clippy::needless_range_loop)]
 
 pub mod annotate;
 pub mod compare;
@@ -17,6 +19,7 @@ pub mod fillet;
 pub mod inspect;
 pub mod load;
 pub mod parts;
+pub mod render;
 pub mod shade;
 pub mod stored;
 pub mod weld;

@@ -62,6 +62,27 @@ enum Command {
         #[command(flatten)]
         read: ReadArgs,
     },
+    /// Render faces and fillet highlights into a multi-layer EXR.
+    ///
+    /// Faces are rasterised with 4×4 jittered samples per pixel (16×16 where
+    /// a geometry edge or shadow boundary crosses the pixel), box-filtered
+    /// like Cycles' BOX filter of width 1, and shaded with the Principled
+    /// BSDF Blender builds for a glTF material, under the file's
+    /// KHR_lights_punctual lights (in Blender's units) with ray-traced
+    /// shadows. Each annotated edge is then drawn as its fillet's exact
+    /// reflected flux per pixel (the luminous wireframe). An input that is
+    /// not annotated is annotated in memory with the defaults of
+    /// `annotate`. Without lights, four point lights around the camera
+    /// (the paper's rig) are used; without a camera, the scene is framed
+    /// from the front-right-top with a 40° vertical field of view.
+    ///
+    /// OUT.exr has layers face (R, G, B), edge (R, G, B, A = the fillets'
+    /// coverage) and composite (R, G, B, A = object coverage), scene-linear,
+    /// ZIP-compressed, and depth.Z, normal.X/Y/Z, faceid, edgeid. The
+    /// composite is edge + face × (1 − edge.A).
+    ///
+    /// Example: edgeflux render part.glb -o part.exr --width 1280 --height 960 --png previews/
+    Render(RenderArgs),
     /// Measure one of our layers against a Cycles reference.
     ///
     /// OURS is a multi-layer EXR with layers face, edge and composite.
@@ -78,12 +99,16 @@ enum Command {
     ///
     /// Example: edgeflux compare out.exr refs/cube --layer edge --report report/
     Compare(CompareArgs),
-    /// Run the main job on the bundled default scene: write the scene,
-    /// annotate it and report, into ./edgeflux-demo/.
+    /// Run the main job on the bundled default scene (a spur gear): write
+    /// the scene, annotate it, render it, and write PNG previews, into
+    /// ./edgeflux-demo/.
     Demo {
         /// Where to write the demo's files.
         #[arg(long, default_value = "edgeflux-demo")]
         out: PathBuf,
+        /// Print nothing but errors and the written paths.
+        #[arg(short, long)]
+        quiet: bool,
     },
     /// Regenerate the procedural fixture parts (for developers).
     Fixtures {
@@ -138,6 +163,69 @@ struct CompareArgs {
     /// Exit with code 3 when a tolerance fails.
     #[arg(long)]
     check: bool,
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    /// Input .gltf or .glb (annotated or not).
+    input: PathBuf,
+    /// Output OpenEXR file.
+    #[arg(short, long, value_name = "OUT.exr")]
+    output: PathBuf,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 960, value_name = "W")]
+    width: usize,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 720, value_name = "H")]
+    height: usize,
+    /// Camera node by name, or by index among the scene's camera nodes
+    /// [default: the first camera, else a default view].
+    #[arg(long, value_name = "NAME|INDEX")]
+    camera: Option<String>,
+    /// Exposure of the PNG previews in stops (the EXR stays linear).
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "EV",
+        allow_hyphen_values = true
+    )]
+    exposure: f64,
+    /// Write PNG previews (sRGB) of each layer and a contact sheet into DIR.
+    #[arg(long, value_name = "DIR")]
+    png: Option<PathBuf>,
+    /// Worker threads [default: all cores]. The image does not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// The BRDF: Cycles' Principled BSDF, or the paper's cos^k lobe.
+    #[arg(long, value_enum, default_value_t = BrdfArg::Principled)]
+    brdf: BrdfArg,
+    /// The cos^k exponent of --brdf blinn.
+    #[arg(long, default_value_t = 50.0, value_name = "K")]
+    exponent: f64,
+    /// Samples per pixel side (jittered, stratified).
+    #[arg(long, default_value_t = 4, value_name = "N")]
+    samples: usize,
+    /// Samples per pixel side where a geometry edge or a shadow boundary
+    /// crosses the pixel (at least --samples).
+    #[arg(long, default_value_t = 16, value_name = "N")]
+    refine: usize,
+    /// Write float16 instead of float32.
+    #[arg(long)]
+    half: bool,
+    /// Leave out the depth, normal, faceid and edgeid layers.
+    #[arg(long)]
+    no_extra_layers: bool,
+    /// No progress bar and no summary; errors and warnings only.
+    #[arg(short, long)]
+    quiet: bool,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
+enum BrdfArg {
+    Principled,
+    Blinn,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -333,7 +421,86 @@ fn run_compare(a: &CompareArgs) -> Result<bool, Error> {
     Ok(c.ok)
 }
 
-fn run_demo(out: &Path) -> Result<(), Error> {
+fn render_options(a: &RenderArgs) -> edgeflux::render::RenderOptions {
+    use edgeflux::render::{CameraChoice, RenderOptions, Sampling};
+    use edgeflux::shade::principled::Model;
+    RenderOptions {
+        width: a.width,
+        height: a.height,
+        camera: match &a.camera {
+            None => CameraChoice::First,
+            Some(c) => match c.parse::<usize>() {
+                Ok(i) => CameraChoice::Index(i),
+                Err(_) => CameraChoice::Name(c.clone()),
+            },
+        },
+        exposure: a.exposure,
+        model: match a.brdf {
+            BrdfArg::Principled => Model::Principled,
+            BrdfArg::Blinn => Model::Blinn {
+                exponent: a.exponent,
+            },
+        },
+        sampling: Sampling {
+            base: a.samples,
+            refine: a.refine.max(a.samples),
+        },
+        half: a.half,
+        extra_layers: !a.no_extra_layers,
+        png: a.png.clone(),
+        quiet: a.quiet,
+    }
+}
+
+/// Run `f` on a pool of `threads` workers (all cores by default).
+fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T, Error> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(Error::Options("--threads 0: give at least 1".into())),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(|e| Error::Options(format!("--threads {n}: {e}"))),
+    }
+}
+
+fn report_render(
+    summary: &edgeflux::render::Summary,
+    input: &Path,
+    written: &[PathBuf],
+    quiet: bool,
+) {
+    print_warnings(&summary.warnings);
+    if quiet {
+        return;
+    }
+    if summary.annotated_in_memory {
+        println!(
+            "{}: not annotated; annotated in memory with the default settings (run `edgeflux annotate` to choose radii)",
+            input.display()
+        );
+    }
+    for p in written {
+        println!("wrote {}", p.display());
+    }
+    println!("{summary}");
+}
+
+fn run_render(a: &RenderArgs) -> Result<(), Error> {
+    let options = render_options(a);
+    let read = ReadOptions {
+        allow_outside_dir: a.read.allow_outside,
+        normals: false,
+    };
+    let (summary, written) = with_threads(a.threads, || {
+        edgeflux::render::render_file(&a.input, &a.output, &read, &options)
+    })??;
+    report_render(&summary, &a.input, &written, a.quiet);
+    Ok(())
+}
+
+fn run_demo(out: &Path, quiet: bool) -> Result<(), Error> {
     let write_err = |source| Error::Write {
         file: out.to_path_buf(),
         source,
@@ -357,6 +524,18 @@ fn run_demo(out: &Path) -> Result<(), Error> {
     );
     println!("wrote {}", scene.display());
     println!("wrote {}", annotated.display());
+    let options = edgeflux::render::RenderOptions {
+        png: Some(out.join("previews")),
+        quiet,
+        ..Default::default()
+    };
+    let (summary, written) = edgeflux::render::render_file(
+        &annotated,
+        &out.join("render.exr"),
+        &ReadOptions::default(),
+        &options,
+    )?;
+    report_render(&summary, &annotated, &written, false);
     Ok(())
 }
 
@@ -399,7 +578,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Annotate(a) => run_annotate(a),
         Command::Inspect { file, json, read } => run_inspect(file, *json, read),
-        Command::Demo { out } => run_demo(out),
+        Command::Demo { out, quiet } => run_demo(out, *quiet),
+        Command::Render(a) => run_render(a),
         Command::Compare(_) => unreachable!("handled above"),
         Command::Fixtures {
             dir,

@@ -4,3 +4,5 @@
 
 pub mod blinn;
 pub mod integral;
+pub mod response;
+pub mod splat;

@@ -15,7 +15,7 @@ use gltf::json::validation::Checked;
 pub use container::{
     parse_glb, percent_decode, stays_inside, BufferSource, Container, ReadOptions,
 };
-pub use scene::{walk_scenes, Instance};
+pub use scene::{walk_nodes, walk_scenes, Instance};
 
 use crate::error::{Error, Result};
 

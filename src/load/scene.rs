@@ -34,6 +34,28 @@ fn local_matrix(node: &gltf::json::Node) -> Mat4 {
 /// Refuses node cycles and nodes with two parents, which the spec forbids
 /// (3.5.1 "Nodes and Hierarchy"), rather than recursing forever.
 pub fn walk_scenes(doc: &Document) -> Result<Vec<Instance>> {
+    let mut instances = Vec::new();
+    for (n, world) in walk_nodes(doc)? {
+        if let Some(mesh) = doc.root.nodes[n].mesh {
+            if mesh.value() >= doc.root.meshes.len() {
+                return Err(doc.invalid(
+                    &format!("nodes[{n}].mesh"),
+                    format!("mesh {} does not exist", mesh.value()),
+                ));
+            }
+            instances.push(Instance {
+                node: n,
+                mesh: mesh.value(),
+                world,
+            });
+        }
+    }
+    Ok(instances)
+}
+
+/// Every node of the default scene (or of every scene, or every root node,
+/// as [`walk_scenes`]) with its world matrix, depth first in document order.
+pub fn walk_nodes(doc: &Document) -> Result<Vec<(usize, Mat4)>> {
     let nodes = &doc.root.nodes;
     let mut roots: Vec<(usize, String)> = Vec::new();
     let scenes: Vec<usize> = match doc.root.scene {
@@ -65,7 +87,7 @@ pub fn walk_scenes(doc: &Document) -> Result<Vec<Instance>> {
             roots.push((n.value(), format!("scenes[{s}].nodes[{i}]")));
         }
     }
-    let mut instances = Vec::new();
+    let mut out = Vec::new();
     for (root, path) in roots {
         // Depth-first with an explicit stack; `on_path` detects cycles.
         let mut visits = vec![0u32; nodes.len()];
@@ -82,19 +104,7 @@ pub fn walk_scenes(doc: &Document) -> Result<Vec<Instance>> {
                 ));
             }
             let world = parent * local_matrix(node);
-            if let Some(mesh) = node.mesh {
-                if mesh.value() >= doc.root.meshes.len() {
-                    return Err(doc.invalid(
-                        &format!("nodes[{n}].mesh"),
-                        format!("mesh {} does not exist", mesh.value()),
-                    ));
-                }
-                instances.push(Instance {
-                    node: n,
-                    mesh: mesh.value(),
-                    world,
-                });
-            }
+            out.push((n, world));
             for (i, c) in node
                 .children
                 .as_deref()
@@ -107,5 +117,5 @@ pub fn walk_scenes(doc: &Document) -> Result<Vec<Instance>> {
             }
         }
     }
-    Ok(instances)
+    Ok(out)
 }

@@ -8,7 +8,7 @@
 //! triangulation.
 
 mod fixtures;
-mod scene;
+pub mod scene;
 
 pub use fixtures::{
     comparison_scenes, demo_scene, fixture_scenes, write_comparison_scenes, write_fixtures,

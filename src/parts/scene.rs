@@ -68,6 +68,36 @@ impl SceneSpec {
     }
 }
 
+/// The paper's cube figure is lit by four point lights. This rig places
+/// them around a viewer at `centre + dir·distance` (unit `dir`): upper
+/// left, upper right, low front and behind, in candela scaled so that the
+/// part receives about 3 W/m² from each. `edgeflux render` uses the same
+/// rig for a scene without lights.
+pub fn paper_lights(centre: Vec3, dir: Vec3, distance: f32) -> Vec<Light> {
+    let right = Vec3::Y.cross(dir).try_normalize().unwrap_or(Vec3::X);
+    let up = dir.cross(right);
+    let d = distance;
+    let candela = 683.0 * 3.0 * d * d / 4.0;
+    vec![
+        Light::Point {
+            position: centre + d * (dir - 0.8 * right + 0.9 * up),
+            candela,
+        },
+        Light::Point {
+            position: centre + d * (dir + 0.9 * right + 0.6 * up),
+            candela,
+        },
+        Light::Point {
+            position: centre + d * (0.8 * dir - 0.6 * up + 0.2 * right),
+            candela: candela * 0.6,
+        },
+        Light::Point {
+            position: centre + d * (-dir + 0.7 * up - 0.5 * right),
+            candela: candela * 0.8,
+        },
+    ]
+}
+
 /// Rotation taking the local −Z axis (glTF's camera and light direction)
 /// to `forward`, keeping local +Y as close to world +Y as possible.
 fn look_rotation(forward: Vec3) -> Quat {
@@ -114,30 +144,7 @@ pub fn write_scene(spec: &SceneSpec, path: &Path) -> Result<()> {
     let n = m.positions.len();
 
     let lights = if spec.lights.is_empty() {
-        // The paper's cube figure is lit by four point lights; place them
-        // around the viewer: upper left, upper right, low front, behind.
-        let right = Vec3::Y.cross(dir).normalize();
-        let up = dir.cross(right);
-        let d = distance;
-        let candela = 683.0 * 3.0 * d * d / 4.0;
-        vec![
-            Light::Point {
-                position: centre + d * (dir - 0.8 * right + 0.9 * up),
-                candela,
-            },
-            Light::Point {
-                position: centre + d * (dir + 0.9 * right + 0.6 * up),
-                candela,
-            },
-            Light::Point {
-                position: centre + d * (0.8 * dir - 0.6 * up + 0.2 * right),
-                candela: candela * 0.6,
-            },
-            Light::Point {
-                position: centre + d * (-dir + 0.7 * up - 0.5 * right),
-                candela: candela * 0.8,
-            },
-        ]
+        paper_lights(centre, dir, distance)
     } else {
         spec.lights.clone()
     };

@@ -93,10 +93,22 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 /// h whose reflection i = 2(o·h)h − o is above the surface. Gauss–Legendre
 /// in ξ and φ (the integrand is even in φ).
 pub fn albedo(mu: f64, alpha: f64) -> f64 {
-    let mu = mu.clamp(1e-4, 1.0);
     if alpha < 1e-5 {
         return 1.0; // a mirror reflects everything
     }
+    let mu_c = mu.clamp(1e-4, 1.0);
+    half_vector_integral(mu, alpha, |cos_i, _| g2(cos_i, mu_c, alpha))
+}
+
+/// ∫∫ w(cos θi, o·h) (o·h) / (μ cos θh) dξ dφ/2π over the half vectors h
+/// (sampled by D cos θh, as in [`albedo`]) whose reflection i lies above
+/// the surface, for cos θo = `mu` (clamped to 1e-4, as Cycles' tables).
+///
+/// With w = G2 this is the albedo E; with w = G1(o) f(o·h) it is the mean
+/// of f over visible-normal samples, which is how Cycles tabulates its
+/// Fresnel interpolation factors.
+pub fn half_vector_integral(mu: f64, alpha: f64, w: impl Fn(f64, f64) -> f64) -> f64 {
+    let mu = mu.clamp(1e-4, 1.0);
     let o = DVec3::new((1.0 - mu * mu).sqrt(), 0.0, mu);
     let nodes = gauss_nodes();
     let a2 = alpha * alpha;
@@ -106,9 +118,9 @@ pub fn albedo(mu: f64, alpha: f64) -> f64 {
         DVec3::new(sh * phi.cos(), sh * phi.sin(), ch)
     };
     // i = 2(o·h)h − o is above the surface for ξ below a horizon ξmax(φ).
-    // The integrand falls smoothly to 0 there (G2 ∝ cos θi), so integrating
-    // over [0, ξmax] rather than [0, 1] with a cut keeps Gauss–Legendre
-    // accurate: without the split the error at ρ = 0.3 was 3.5e-4.
+    // Integrating over [0, ξmax] rather than [0, 1] with a cut keeps
+    // Gauss–Legendre accurate: without the split the albedo's error at
+    // ρ = 0.3 was 3.5e-4.
     let valid = |xi: f64, phi: f64| {
         let h = half(xi, phi);
         let oh = o.dot(h);
@@ -135,7 +147,7 @@ pub fn albedo(mu: f64, alpha: f64) -> f64 {
                 continue;
             }
             // φ over [0, π] counted twice; dφ/2π → weight wp·π·2/2π = wp.
-            sum += wx * xmax * wp * g2(i.z, mu, alpha) * oh / (mu * h.z);
+            sum += wx * xmax * wp * w(i.z, oh) * oh / (mu * h.z);
         }
     }
     sum
@@ -183,6 +195,45 @@ pub fn table_nodes() -> Vec<f64> {
     (0..TABLE_SIZE)
         .map(|k| k as f64 / (TABLE_SIZE - 1) as f64)
         .collect()
+}
+
+/// The average albedo E_avg(ρ) = ∫₀¹ 2μ E(μ, ρ²) dμ at the 32 nodes
+/// ρ = k/31, as Cycles' `ggx_Eavg` table.
+pub fn average_albedo_table() -> &'static [f64; TABLE_SIZE] {
+    static TABLE: OnceLock<[f64; TABLE_SIZE]> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let nodes = gauss_legendre(48);
+        let mut t = [0.0; TABLE_SIZE];
+        for (r, e) in t.iter_mut().enumerate() {
+            let rho = r as f64 / (TABLE_SIZE - 1) as f64;
+            *e = nodes
+                .iter()
+                .map(|&(mu, w)| w * 2.0 * mu * albedo(mu, rho * rho))
+                .sum();
+        }
+        t
+    })
+}
+
+/// E_avg(α), looked up linearly over ρ = √α as Cycles does.
+pub fn average_albedo_lookup(alpha: f64) -> f64 {
+    let t = average_albedo_table();
+    let n = (TABLE_SIZE - 1) as f64;
+    let x = alpha.max(0.0).sqrt().clamp(0.0, 1.0) * n;
+    let x0 = x.floor().min(n - 1.0);
+    let f = x - x0;
+    t[x0 as usize] * (1.0 - f) + t[x0 as usize + 1] * f
+}
+
+/// Kulla and Conty's multiple-scattering factor for a lobe whose average
+/// single-scattering Fresnel is `fss` (Cycles' `microfacet_ggx_preserve_energy`):
+/// 1 + F_ms (1 − E)/E with F_ms = F_ss E_avg / (1 − F_ss (1 − E_avg)).
+/// With F_ss = 1 it is 1/E, the white lobe's [`multiscatter_factor`].
+pub fn multiscatter_factor_coloured(mu_o: f64, alpha: f64, fss: f64) -> f64 {
+    let e = albedo_lookup(mu_o, alpha).max(1e-6);
+    let e_avg = average_albedo_lookup(alpha);
+    let fms = fss * e_avg / (1.0 - fss * (1.0 - e_avg));
+    1.0 + fms * (1.0 - e) / e
 }
 
 /// The multiscatter compensation factor of a white (F = 1) lobe: 1/E(μo, α).

@@ -1,0 +1,270 @@
+//! The fillet's response to one light, integrated over its normal angle:
+//!
+//!   Q = ∫ f(L, V; N(φ)) (N·L)(N·V) dφ        (per colour channel)
+//!
+//! over the part of each φ-slice that faces both the light and the viewer,
+//! with f the same BSDF as the face pass (Principled: GGX with G2,
+//! multiscatter compensation and Fresnel inside the integral, plus the
+//! layered Lambert diffuse; or the paper's cos^k lobe). A point light of
+//! intensity I at distance d then gives the flux per pixel of line length
+//! S_e = (I r / d²) K Q, K the projection factor (physics notes §2).
+//!
+//! Quadrature: 16-point Gauss–Legendre on pieces cut at the lobe's peak
+//! φ_H and at φ_H ± w·2^k (w = α/|H⊥| the lobe's width), and where N·V
+//! crosses a node of the BSDF's tables near the peak. For the cos^k lobe the
+//! specular part is the closed form of [`super::blinn`].
+
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+use glam::DVec3;
+
+use super::blinn::cos_power_integral;
+use super::integral::{visible_range, Sweep};
+use crate::shade::ggx;
+use crate::shade::principled::{view_kinks, Material, Model};
+
+fn nodes() -> &'static [(f64, f64)] {
+    static NODES: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
+    NODES.get_or_init(|| ggx::gauss_legendre(16))
+}
+
+/// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
+fn across(u: DVec3, w: DVec3, x: DVec3) -> (f64, f64) {
+    let (a, b) = (x.dot(u), x.dot(w));
+    (b.atan2(a), (a * a + b * b).sqrt())
+}
+
+/// `angle` moved by whole turns next to `near`.
+fn unwrap_near(angle: f64, near: f64) -> f64 {
+    angle + (2.0 * PI) * ((near - angle) / (2.0 * PI)).round()
+}
+
+/// Q for each slice [bounds[i], bounds[i+1]] of the sweep (`u`, `w` the
+/// edge frame), for unit `l` (to the light) and `v` (to the viewer).
+pub fn slice_responses(
+    u: DVec3,
+    w: DVec3,
+    bounds: &[f64],
+    l: DVec3,
+    v: DVec3,
+    material: &Material,
+    model: Model,
+) -> Vec<[f64; 3]> {
+    let mut out = vec![[0.0; 3]; bounds.len().saturating_sub(1)];
+    let (Some(&first), Some(&last)) = (bounds.first(), bounds.last()) else {
+        return out;
+    };
+    let sweep = Sweep {
+        u,
+        w,
+        phi: [first, last],
+    };
+    let Some((a, b)) = visible_range(&sweep, l, v) else {
+        return out;
+    };
+    let h = (l + v).normalize();
+    let (phi_h, len_h) = across(u, w, h);
+    let peak = unwrap_near(phi_h, 0.5 * (a + b));
+    let hl = h.dot(l);
+    let alpha = material.alpha();
+    let width = match model {
+        Model::Principled => alpha.max(1e-4),
+        Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+    } / len_h.max(1e-9);
+    // Breakpoints over [a, b]: the peak and geometric steps out from it.
+    let mut cuts = vec![a, b];
+    let mut step = 0.0;
+    for k in 0..40 {
+        for p in [peak - step, peak + step] {
+            if p > a && p < b {
+                cuts.push(p);
+            }
+        }
+        step = width * (1u64 << k) as f64;
+        if peak - step <= a && peak + step >= b {
+            break;
+        }
+    }
+    // Table kinks of N·V within four lobe widths of the peak.
+    let (phi_v, len_v) = across(u, w, v);
+    let centre_v = unwrap_near(phi_v, 0.5 * (a + b));
+    for &k in view_kinks() {
+        if k > 0.0 && k < len_v {
+            let off = (k / len_v).acos();
+            for p in [centre_v - off, centre_v + off] {
+                if p > a && p < b && (p - peak).abs() < 4.0 * width {
+                    cuts.push(p);
+                }
+            }
+        }
+    }
+    for &s in bounds {
+        if s > a && s < b {
+            cuts.push(s);
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+
+    let specular_closed_form = matches!(model, Model::Blinn { .. });
+    let integrand = |phi: f64| -> [f64; 3] {
+        let n = phi.cos() * u + phi.sin() * w;
+        let (nl, nv) = (n.dot(l), n.dot(v));
+        if nl <= 0.0 || nv <= 0.0 {
+            return [0.0; 3];
+        }
+        let setup = material.setup(model, nv);
+        if specular_closed_form {
+            // Diffuse only; the lobe is added in closed form below.
+            let f = setup.eval_cos(nl, nv, -1.0, hl);
+            return f.map(|x| x * nv);
+        }
+        setup.eval_cos(nl, nv, n.dot(h), hl).map(|x| x * nv)
+    };
+    let mut slice = 0usize;
+    for pair in cuts.windows(2) {
+        let (lo, hi) = (pair[0], pair[1]);
+        let mid = 0.5 * (lo + hi);
+        while slice + 1 < bounds.len() - 1 && mid > bounds[slice + 1] {
+            slice += 1;
+        }
+        let len = hi - lo;
+        let mut sum = [0.0; 3];
+        for &(x, wgt) in nodes() {
+            let f = integrand(lo + x * len);
+            for c in 0..3 {
+                sum[c] += wgt * len * f[c];
+            }
+        }
+        for c in 0..3 {
+            out[slice][c] += sum[c];
+        }
+    }
+    if let Model::Blinn { exponent } = model {
+        // (k + 2)/(8π) F Σ weights ∫ (|H⊥| cos(φ − φ_H))^k dφ per slice,
+        // clipped to |φ − φ_H| < π/2 where N·H > 0.
+        let spec = blinn_specular_weights(material, hl);
+        for (i, pair) in bounds.windows(2).enumerate() {
+            let lo = pair[0].max(a).max(peak - PI / 2.0);
+            let hi = pair[1].min(b).min(peak + PI / 2.0);
+            if hi <= lo {
+                continue;
+            }
+            let lobe = (exponent + 2.0) / (8.0 * PI)
+                * len_h.powf(exponent)
+                * cos_power_integral(exponent, lo - peak, hi - peak);
+            for c in 0..3 {
+                out[i][c] += lobe * spec[c];
+            }
+        }
+    }
+    out
+}
+
+/// The Fresnel-weighted specular weight per channel of the cos^k model.
+fn blinn_specular_weights(material: &Material, hl: f64) -> [f64; 3] {
+    use crate::shade::fresnel;
+    use crate::shade::principled::IOR;
+    let m = material.metallic.clamp(0.0, 1.0);
+    let diel = (1.0 - m) * fresnel::dielectric(hl, IOR);
+    material
+        .base_color
+        .map(|c| m * fresnel::schlick(c.clamp(0.0, 1.0), hl) + diel)
+}
+
+/// ∫ max(N·V, 0) dφ over [lo, hi]: the fillet's projected width per unit
+/// r·K, for the coverage layer.
+pub fn facing_measure(u: DVec3, w: DVec3, lo: f64, hi: f64, v: DVec3) -> f64 {
+    let (phi_v, len_v) = across(u, w, v);
+    let c = unwrap_near(phi_v, 0.5 * (lo + hi));
+    let (a, b) = (lo.max(c - PI / 2.0), hi.min(c + PI / 2.0));
+    if b <= a {
+        return 0.0;
+    }
+    len_v * ((b - c).sin() - (a - c).sin())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shade::ggx::spherical_direction as dir;
+
+    /// Slices sum to the whole, and the whole matches a fine midpoint rule
+    /// of the same integrand to 1e-4 relative (the rendering cut policy
+    /// omits table kinks far from the peak, which costs at most that).
+    #[test]
+    fn slices_sum_to_a_fine_quadrature() {
+        let materials = [
+            Material {
+                base_color: [0.9, 0.6, 0.3],
+                metallic: 1.0,
+                roughness: 0.3,
+                emission: [0.0; 3],
+            },
+            Material {
+                base_color: [0.6, 0.05, 0.04],
+                metallic: 0.0,
+                roughness: 0.25,
+                emission: [0.0; 3],
+            },
+        ];
+        let u = DVec3::Z;
+        let w = DVec3::X;
+        let theta = PI / 2.0;
+        for m in &materials {
+            for model in [Model::Principled, Model::Blinn { exponent: 40.0 }] {
+                for (l, v) in [
+                    (dir(0.5, 0.2), dir(0.9, 0.1)),
+                    (dir(1.0, 0.4), dir(0.3, 3.0)),
+                    (dir(0.2, 1.0), dir(1.2, 0.0)),
+                ] {
+                    let bounds: Vec<f64> = (0..=7).map(|i| theta * i as f64 / 7.0).collect();
+                    let parts = slice_responses(u, w, &bounds, l, v, m, model);
+                    let whole = slice_responses(u, w, &[0.0, theta], l, v, m, model)[0];
+                    let h = (l + v).normalize();
+                    let n = 400_000;
+                    let mut fine = [0.0; 3];
+                    for k in 0..n {
+                        let phi = theta * (k as f64 + 0.5) / n as f64;
+                        let nn = phi.cos() * u + phi.sin() * w;
+                        let (nl, nv) = (nn.dot(l), nn.dot(v));
+                        if nl <= 0.0 || nv <= 0.0 {
+                            continue;
+                        }
+                        let f = m.setup(model, nv).eval_cos(nl, nv, nn.dot(h), h.dot(l));
+                        for c in 0..3 {
+                            fine[c] += f[c] * nv * theta / n as f64;
+                        }
+                    }
+                    for c in 0..3 {
+                        let sum: f64 = parts.iter().map(|p| p[c]).sum();
+                        assert!((sum - whole[c]).abs() <= 1e-9 * whole[c].abs().max(1e-12));
+                        let rel = (whole[c] - fine[c]).abs() / fine[c].abs().max(1e-12);
+                        assert!(
+                            rel < 1e-4,
+                            "{model:?} channel {c}: {} vs {} ({rel:e})",
+                            whole[c],
+                            fine[c]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn facing_measure_is_the_integral_of_n_dot_v() {
+        let (u, w) = (DVec3::Z, DVec3::X);
+        let v = dir(0.7, 0.4);
+        let n = 100_000;
+        let (lo, hi) = (0.1, 1.4);
+        let fine: f64 = (0..n)
+            .map(|k| {
+                let phi = lo + (hi - lo) * (k as f64 + 0.5) / n as f64;
+                (phi.cos() * u + phi.sin() * w).dot(v).max(0.0) * (hi - lo) / n as f64
+            })
+            .sum();
+        assert!((facing_measure(u, w, lo, hi, v) - fine).abs() < 1e-8);
+    }
+}

@@ -1,0 +1,438 @@
+//! The luminous wireframe: every annotated edge's fillet drawn as a bundle
+//! of lines, each carrying exactly the flux that its slice of the fillet
+//! reflects, split over pixels by exact box-filter coverage.
+//!
+//! For edge P0→P1 with frame (U, W), sweep [φ0, φ1] and radius r, the
+//! fillet point at angle φ and edge parameter t is
+//!   convex:  X = P(t) − b r / cos(θ/2) + r N(φ)
+//!   concave: X = P(t) + b r / cos(θ/2) − r N(φ)
+//! with b = N((φ0 + φ1)/2) the bisector and θ = φ1 − φ0 (physics notes §1);
+//! the surface normal is N(φ) in both cases. The sweep is cut into slices
+//! no wider than a quarter pixel on screen; each slice is a straight line
+//! on screen (a 3D line projects to a line), walked in steps of at most
+//! half a pixel. At every step, for every light, the slice's flux per
+//! pixel of line length is S = (E r K) Q: E the light's irradiance, Q the
+//! φ-integral of [`super::response`], and K = |n_s·J m| / |T × V|, where J is
+//! the projection's Jacobian at the point, n_s the line's screen normal and
+//! m = T × V / |T × V|, so that the projected width of a strip r dφ is
+//! r K (N·V) dφ for every φ. A line piece of screen length ℓ inside a
+//! pixel adds S ℓ to it; its coverage r K ∫(N·V)⁺ dφ ℓ goes to the A layer.
+//!
+//! Visibility comes from the face pass's sample buffers, not a depth bias:
+//! at the slice point's nearest sample, the fillet is hidden only when the
+//! sample sees a surface that is neither of the edge's own faces nor
+//! coplanar with them (seen from their front) and lies nearer than the
+//! point. The light's visibility is a shadow ray from the fillet point
+//! facing it. Fillets are trimmed at vertices where other fillets meet, by
+//! the other fillet's tangent length r' tan(θ'/2) / sin(angle): the corner
+//! patch itself is not drawn.
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::response::{facing_measure, slice_responses};
+use crate::render::bvh::Bvh;
+use crate::render::face::FaceBuffers;
+use crate::render::scene::{Scene, WorldEdge};
+use crate::shade::principled::Model;
+
+/// Widest slice on screen, in pixels.
+const SLICE_PX: f64 = 0.25;
+/// Longest step along a line, in pixels.
+const STEP_PX: f64 = 0.5;
+/// Edges meeting at a vertex within this angle of a straight line continue
+/// each other: no trim.
+const COLLINEAR_COS: f64 = 0.94;
+
+/// The edge pass's outputs.
+pub struct EdgeBuffers {
+    pub radiance: Vec<[f32; 3]>,
+    /// The fillets' own pixel coverage.
+    pub coverage: Vec<f32>,
+    /// The id of the edge covering most of each pixel (0 for none).
+    pub edge_id: Vec<u32>,
+    /// Edges drawn (some part in view).
+    pub drawn: usize,
+}
+
+/// One pixel's share of one edge.
+#[derive(Clone, Copy)]
+struct Splat {
+    pixel: u32,
+    rgb: [f32; 3],
+    area: f32,
+}
+
+/// Trims [at P0, at P1] of every edge.
+fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
+    let q = |p: DVec3| {
+        let s = 1e6 / extent;
+        (
+            (p.x * s).round() as i64,
+            (p.y * s).round() as i64,
+            (p.z * s).round() as i64,
+        )
+    };
+    let mut at: HashMap<(i64, i64, i64), Vec<(usize, usize)>> = HashMap::new();
+    for (i, e) in edges.iter().enumerate() {
+        at.entry(q(e.p0)).or_default().push((i, 0));
+        at.entry(q(e.p1)).or_default().push((i, 1));
+    }
+    edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let len = (e.p1 - e.p0).length();
+            let mut out = [0.0; 2];
+            for (end, (p, other_end)) in [(e.p0, e.p1), (e.p1, e.p0)].into_iter().enumerate() {
+                let dir = (other_end - p) / len.max(1e-300);
+                for &(j, jend) in at.get(&q(p)).map(Vec::as_slice).unwrap_or(&[]) {
+                    if j == i {
+                        continue;
+                    }
+                    let f = &edges[j];
+                    let far = if jend == 0 { f.p1 } else { f.p0 };
+                    let Some(d) = (far - p).try_normalize() else {
+                        continue;
+                    };
+                    let c = dir.dot(d);
+                    if c.abs() > COLLINEAR_COS {
+                        continue;
+                    }
+                    let half = 0.5 * (f.phi[1] - f.phi[0]);
+                    let t = f.radius * half.tan() / (1.0 - c * c).sqrt();
+                    out[end] = f64::max(out[end], t);
+                }
+                out[end] = out[end].min(0.5 * len);
+            }
+            out
+        })
+        .collect()
+}
+
+/// Pieces of the screen segment a→b inside each pixel: (pixel, length).
+fn clip_to_pixels(
+    a: [f64; 2],
+    b: [f64; 2],
+    width: usize,
+    height: usize,
+    out: &mut Vec<(u32, f64)>,
+) {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    if len <= 0.0 {
+        return;
+    }
+    let mut ts = vec![0.0, 1.0];
+    for axis in 0..2 {
+        if d[axis] != 0.0 {
+            let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
+            let mut k = lo.floor() + 1.0;
+            while k < hi {
+                ts.push((k - a[axis]) / d[axis]);
+                k += 1.0;
+            }
+        }
+    }
+    ts.sort_by(f64::total_cmp);
+    for pair in ts.windows(2) {
+        let (t0, t1) = (pair[0], pair[1]);
+        if t1 <= t0 {
+            continue;
+        }
+        let tm = 0.5 * (t0 + t1);
+        let (x, y) = (a[0] + d[0] * tm, a[1] + d[1] * tm);
+        if x < 0.0 || y < 0.0 || x >= width as f64 || y >= height as f64 {
+            continue;
+        }
+        out.push(((y as usize * width + x as usize) as u32, (t1 - t0) * len));
+    }
+}
+
+/// Whether the fillet point `x` (camera depth `depth`, screen (sx, sy))
+/// of edge `e` is visible in the face pass's buffers.
+fn visible(
+    scene: &Scene,
+    faces: &FaceBuffers,
+    e: &WorldEdge,
+    sx: f64,
+    sy: f64,
+    depth: f64,
+) -> bool {
+    if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
+        return false;
+    }
+    let k = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
+    let tri = faces.sample_tri[k];
+    if tri == u32::MAX || tri == e.faces[0] || tri == e.faces[1] {
+        return true;
+    }
+    let seen = faces.sample_depth[k] as f64;
+    if seen >= depth * (1.0 - 1e-6) {
+        return true;
+    }
+    // A surface coplanar with face A or B, seen from its front, is the
+    // fillet's own neighbourhood (a face split into several triangles).
+    let n = scene.face_normals[tri as usize].as_dvec3();
+    let p = scene.positions[scene.triangles[tri as usize][0] as usize].as_dvec3();
+    let view = scene.camera.view_direction(p);
+    for (face, normal) in [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))] {
+        let _ = face;
+        let aligned = n.dot(normal).abs() > 1.0 - 1e-6;
+        let in_plane = (p - e.p0).dot(normal).abs() <= 1e-6 * scene.extent;
+        if aligned && in_plane && normal.dot(view) > 0.0 {
+            return true;
+        }
+    }
+    false
+}
+
+fn face_b_normal(e: &WorldEdge) -> DVec3 {
+    let th = e.phi[1] - e.phi[0];
+    th.cos() * e.u + th.sin() * e.w
+}
+
+/// Draw one edge: its splats, in a deterministic order.
+fn draw_edge(
+    scene: &Scene,
+    bvh: &Bvh,
+    faces: &FaceBuffers,
+    model: Model,
+    e: &WorldEdge,
+    trim: [f64; 2],
+) -> Vec<Splat> {
+    let cam = &scene.camera;
+    let mut out = Vec::new();
+    let axis = e.p1 - e.p0;
+    let len = axis.length();
+    if len <= 0.0 || e.radius <= 0.0 {
+        return out;
+    }
+    let t_dir = axis / len;
+    let (t_lo, t_hi) = (trim[0] / len, 1.0 - trim[1] / len);
+    if t_hi <= t_lo {
+        return out;
+    }
+    let (phi0, phi1) = (e.phi[0], e.phi[1]);
+    let half = 0.5 * (phi1 - phi0);
+    let normal = |phi: f64| phi.cos() * e.u + phi.sin() * e.w;
+    let bis = normal(phi0 + half);
+    let sign = if e.concave { -1.0 } else { 1.0 };
+    let centre_offset = -sign * bis * (e.radius / half.cos().max(1e-6));
+    let point = |phi: f64, t: f64| e.p0 + axis * t + centre_offset + sign * e.radius * normal(phi);
+    // Clip the t range to the part in front of the near plane.
+    let (c0, c1) = (
+        cam.to_camera(point(phi0 + half, t_lo)),
+        cam.to_camera(point(phi0 + half, t_hi)),
+    );
+    let near = cam.znear;
+    if c0.z < near && c1.z < near {
+        return out;
+    }
+    let (mut ta, mut tb) = (t_lo, t_hi);
+    if c0.z < near {
+        ta = t_lo + (t_hi - t_lo) * (near - c0.z) / (c1.z - c0.z);
+    }
+    if c1.z < near {
+        tb = t_lo + (t_hi - t_lo) * (near - c0.z) / (c1.z - c0.z);
+    }
+    let (Some(s0), Some(s1)) = (
+        cam.project(point(phi0 + half, ta)),
+        cam.project(point(phi0 + half, tb)),
+    ) else {
+        return out;
+    };
+    let screen_len = ((s1.0 - s0.0).powi(2) + (s1.1 - s0.1).powi(2)).sqrt();
+    // Cull lines wholly off screen (with a margin of the fillet's size).
+    let r_px = e.radius * cam.scale() / s0.2.min(s1.2).max(near);
+    let r_px = match cam.projection {
+        crate::render::scene::Projection::Orthographic { .. } => e.radius * cam.scale(),
+        _ => r_px,
+    };
+    let margin = 2.0 * r_px + 2.0;
+    let (w, h) = (cam.width as f64, cam.height as f64);
+    if s0.0.max(s1.0) < -margin
+        || s0.1.max(s1.1) < -margin
+        || s0.0.min(s1.0) > w + margin
+        || s0.1.min(s1.1) > h + margin
+    {
+        return out;
+    }
+    let steps = ((screen_len / STEP_PX).ceil() as usize).clamp(1, 1 << 16);
+    let slices = ((r_px * (phi1 - phi0) / SLICE_PX).ceil() as usize).clamp(1, 256);
+    let bounds: Vec<f64> = (0..=slices)
+        .map(|i| phi0 + (phi1 - phi0) * i as f64 / slices as f64)
+        .collect();
+    let material = &scene.materials[e.material as usize];
+    let dt = (tb - ta) / steps as f64;
+    let eps = 1e-6 * scene.extent;
+    let mut pieces = Vec::new();
+    for j in 0..steps {
+        let t = ta + dt * (j as f64 + 0.5);
+        let mid = point(phi0 + half, t);
+        let view = cam.view_direction(mid);
+        let txv = t_dir.cross(view);
+        let txv_len = txv.length();
+        if txv_len < 1e-9 {
+            continue; // the edge points at the viewer: no length on screen
+        }
+        let c_mid = cam.to_camera(mid);
+        let jt = cam.project_vector(c_mid, t_dir);
+        let jt_len = (jt[0] * jt[0] + jt[1] * jt[1]).sqrt();
+        if jt_len <= 0.0 {
+            continue;
+        }
+        let n_s = [-jt[1] / jt_len, jt[0] / jt_len];
+        let jm = cam.project_vector(c_mid, txv / txv_len);
+        let k_factor = (n_s[0] * jm[0] + n_s[1] * jm[1]).abs() / txv_len;
+        // Per light: incident light and its visibility from the fillet.
+        let mut lit = Vec::with_capacity(scene.lights.len());
+        let sweep = super::integral::Sweep {
+            u: e.u,
+            w: e.w,
+            phi: [phi0, phi1],
+        };
+        for light in &scene.lights {
+            let Some(inc) = light.incident(mid) else {
+                continue;
+            };
+            let Some((a, b)) = super::integral::visible_range(&sweep, inc.to_light, view) else {
+                continue;
+            };
+            // Shadow ray from the lit, visible fillet point nearest the peak.
+            let hv = (inc.to_light + view).normalize();
+            let phi_h = hv.dot(e.w).atan2(hv.dot(e.u));
+            let c = 0.5 * (a + b);
+            let phi_h =
+                phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
+            let phi_s = phi_h.clamp(a, b);
+            let origin = point(phi_s, t) + normal(phi_s) * eps;
+            let reach = if inc.distance.is_finite() {
+                inc.distance - 2.0 * eps
+            } else {
+                f64::INFINITY
+            };
+            if bvh.occluded(origin, inc.to_light, reach, &e.faces) {
+                continue;
+            }
+            lit.push(inc);
+        }
+        // Per slice: the line piece, its visibility, flux and coverage.
+        let mut flux = vec![[0.0f64; 3]; slices];
+        for inc in &lit {
+            let q = slice_responses(e.u, e.w, &bounds, inc.to_light, view, material, model);
+            for (s, qs) in q.iter().enumerate() {
+                for c in 0..3 {
+                    flux[s][c] += inc.irradiance[c] * qs[c];
+                }
+            }
+        }
+        for s in 0..slices {
+            let phi = 0.5 * (bounds[s] + bounds[s + 1]);
+            let centre = point(phi, t);
+            let Some((sx, sy, depth)) = cam.project(centre) else {
+                continue;
+            };
+            if !visible(scene, faces, e, sx, sy, depth) {
+                continue;
+            }
+            let (Some(a), Some(b)) = (
+                cam.project(point(phi, t - 0.5 * dt)),
+                cam.project(point(phi, t + 0.5 * dt)),
+            ) else {
+                continue;
+            };
+            let scale = e.radius * k_factor;
+            let area = scale * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], view);
+            let rgb = flux[s].map(|f| f * scale);
+            if area <= 0.0 && rgb.iter().all(|&v| v <= 0.0) {
+                continue;
+            }
+            pieces.clear();
+            clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
+            for &(pixel, l) in &pieces {
+                out.push(Splat {
+                    pixel,
+                    rgb: rgb.map(|v| (v * l) as f32),
+                    area: (area * l) as f32,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Render the edge layer.
+pub fn render_edges(
+    scene: &Scene,
+    bvh: &Bvh,
+    faces: &FaceBuffers,
+    model: Model,
+    progress: &indicatif::ProgressBar,
+) -> EdgeBuffers {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let trims = trims(&scene.edges, scene.extent);
+    progress.set_length(scene.edges.len() as u64);
+    let per_edge: Vec<Vec<Splat>> = scene
+        .edges
+        .par_iter()
+        .zip(trims.par_iter())
+        .map(|(e, &trim)| {
+            let s = draw_edge(scene, bvh, faces, model, e, trim);
+            progress.inc(1);
+            s
+        })
+        .collect();
+    // Accumulate in edge order: the same sums whatever the thread count.
+    let mut radiance = vec![[0.0f64; 3]; w * h];
+    let mut coverage = vec![0.0f64; w * h];
+    let mut best = vec![(0.0f32, 0u32); w * h];
+    let mut drawn = 0;
+    for (e, splats) in scene.edges.iter().zip(&per_edge) {
+        if !splats.is_empty() {
+            drawn += 1;
+        }
+        let mut own: HashMap<u32, f32> = HashMap::new();
+        for s in splats {
+            let p = s.pixel as usize;
+            for c in 0..3 {
+                radiance[p][c] += s.rgb[c] as f64;
+            }
+            coverage[p] += s.area as f64;
+            *own.entry(s.pixel).or_default() += s.area;
+        }
+        let mut own: Vec<(u32, f32)> = own.into_iter().collect();
+        own.sort_unstable_by_key(|&(p, _)| p);
+        for (p, a) in own {
+            if a > best[p as usize].0 {
+                best[p as usize] = (a, e.id);
+            }
+        }
+    }
+    EdgeBuffers {
+        radiance: radiance.iter().map(|p| p.map(|v| v as f32)).collect(),
+        coverage: coverage.iter().map(|&a| a.min(1.0) as f32).collect(),
+        edge_id: best.iter().map(|&(_, id)| id).collect(),
+        drawn,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_clipping_conserves_length() {
+        let mut out = Vec::new();
+        clip_to_pixels([0.3, 0.2], [5.7, 3.9], 10, 10, &mut out);
+        let total: f64 = out.iter().map(|p| p.1).sum();
+        let expect = (5.4f64 * 5.4 + 3.7 * 3.7).sqrt();
+        assert!((total - expect).abs() < 1e-12);
+        // Every piece lies in a pixel the segment crosses.
+        assert!(out.iter().all(|&(p, _)| p < 100));
+        assert_eq!(out.first().unwrap().0, 0);
+        assert_eq!(out.last().unwrap().0, 3 * 10 + 5);
+    }
+}

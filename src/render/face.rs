@@ -1,0 +1,528 @@
+//! The face pass: rasterise every triangle into a depth buffer of jittered
+//! stratified samples, shade every sample, and box-filter them into pixels.
+//!
+//! - Coverage: n × n samples per pixel, one per stratum of the pixel
+//!   square, each jittered by a fixed hash of (pixel, sample), so the mean
+//!   over them estimates the box filter of width 1 (Cycles' BOX filter).
+//! - Pixels whose samples disagree (a geometry edge, or a shadow boundary
+//!   of any light) are rasterised and shaded again at m × m samples.
+//! - Depth is compared as an affine function of screen position (1/z in
+//!   perspective, z in orthographic), ties broken by the lower triangle id.
+//! - Shading: the exact hit of the sample's ray with the winning triangle,
+//!   the file's normals interpolated (flat faces without them), both sides
+//!   shaded (normals turned towards the viewer as Cycles does), and one
+//!   shadow ray per light against the [`Bvh`].
+//!
+//! Every pixel is computed from its own samples only, so the result does
+//! not depend on how tiles are spread over threads.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::bvh::Bvh;
+use super::scene::{Projection, Scene};
+use crate::shade::principled::Model;
+
+/// Pixels per side of a raster tile.
+const TILE: usize = 16;
+
+/// Sampling rates: `base` × `base` samples per pixel everywhere, `refine` ×
+/// `refine` where the base samples disagree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampling {
+    pub base: usize,
+    pub refine: usize,
+}
+
+impl Default for Sampling {
+    /// 4 × 4 everywhere, 16 × 16 on edges and shadow boundaries.
+    fn default() -> Self {
+        Sampling {
+            base: 4,
+            refine: 16,
+        }
+    }
+}
+
+/// The face pass's outputs, and the buffers the edge pass needs.
+pub struct FaceBuffers {
+    pub width: usize,
+    pub height: usize,
+    /// Base samples per pixel side.
+    pub base: usize,
+    pub radiance: Vec<[f32; 3]>,
+    /// Fraction of the pixel covered by geometry.
+    pub coverage: Vec<f32>,
+    /// Nearest camera depth over the pixel's samples (∞ for none).
+    pub depth: Vec<f32>,
+    /// Mean shading normal (world space) over covered samples.
+    pub normal: Vec<[f32; 3]>,
+    /// 1 + the triangle covering most of the pixel's samples; 0 for none.
+    pub face_id: Vec<u32>,
+    /// Per base sample (pixel-major): the visible triangle or `u32::MAX`.
+    pub sample_tri: Vec<u32>,
+    /// Per base sample: camera depth of the visible surface (∞ for none).
+    pub sample_depth: Vec<f32>,
+    /// Pixels that were refined.
+    pub refined_pixels: usize,
+}
+
+impl FaceBuffers {
+    /// The base sample of pixel (px, py) nearest to image position (x, y).
+    pub fn nearest_sample(&self, px: usize, py: usize, x: f64, y: f64) -> usize {
+        let n = self.base;
+        let fx = ((x - px as f64) * n as f64)
+            .floor()
+            .clamp(0.0, (n - 1) as f64) as usize;
+        let fy = ((y - py as f64) * n as f64)
+            .floor()
+            .clamp(0.0, (n - 1) as f64) as usize;
+        (py * self.width + px) * n * n + fy * n + fx
+    }
+}
+
+/// A deterministic hash of a sample to [0, 1)² (PCG-style mixing).
+fn jitter(px: usize, py: usize, k: usize, salt: u32) -> (f64, f64) {
+    let mut h = (px as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (py as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ (k as u64).wrapping_mul(0x1656_67B1_9E37_79F9)
+        ^ salt as u64;
+    let mut next = || {
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xC4CE_B9FE_1A85_EC53);
+        h ^= h >> 33;
+        (h >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (next(), next())
+}
+
+/// Position of sample k of an n × n stratified set in pixel (px, py).
+pub fn sample_position(px: usize, py: usize, k: usize, n: usize) -> (f64, f64) {
+    let (i, j) = (k % n, k / n);
+    let (u, v) = jitter(px, py, k, n as u32);
+    (
+        px as f64 + (i as f64 + u) / n as f64,
+        py as f64 + (j as f64 + v) / n as f64,
+    )
+}
+
+/// A triangle (or a piece of one clipped at the near plane) on screen.
+#[derive(Clone, Copy, Debug)]
+struct ScreenTri {
+    xy: [[f64; 2]; 3],
+    /// Depth key at the corners: affine on screen, larger is nearer.
+    key: [f64; 3],
+    inv_area: f64,
+    id: u32,
+    bbox: [i64; 4],
+}
+
+impl ScreenTri {
+    /// The depth key at (x, y) if the point is inside.
+    #[inline]
+    fn test(&self, x: f64, y: f64) -> Option<f64> {
+        let [a, b, c] = self.xy;
+        let e = |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
+        let w0 = e(b, c);
+        let w1 = e(c, a);
+        let w2 = e(a, b);
+        if w0 < 0.0 || w1 < 0.0 || w2 < 0.0 {
+            return None;
+        }
+        Some((w0 * self.key[0] + w1 * self.key[1] + w2 * self.key[2]) * self.inv_area)
+    }
+}
+
+fn depth_of_key(projection: Projection, key: f64) -> f64 {
+    match projection {
+        Projection::Perspective { .. } => 1.0 / key,
+        Projection::Orthographic { .. } => -key,
+    }
+}
+
+/// Project every triangle, clipping at the near plane.
+fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
+    let cam = &scene.camera;
+    let key = |z: f64| match cam.projection {
+        Projection::Perspective { .. } => 1.0 / z,
+        Projection::Orthographic { .. } => -z,
+    };
+    let (w, h) = (cam.width as f64, cam.height as f64);
+    let cam_space: Vec<DVec3> = scene
+        .positions
+        .par_iter()
+        .map(|p| cam.to_camera(p.as_dvec3()))
+        .collect();
+    let build = |id: u32, c: [DVec3; 3], out: &mut Vec<ScreenTri>| {
+        let mut xy = [[0.0; 2]; 3];
+        let mut k = [0.0; 3];
+        for i in 0..3 {
+            let (x, y, z) = cam
+                .project_camera(c[i])
+                .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+            xy[i] = [x, y];
+            k[i] = key(z);
+        }
+        let area = (xy[1][0] - xy[0][0]) * (xy[2][1] - xy[0][1])
+            - (xy[1][1] - xy[0][1]) * (xy[2][0] - xy[0][0]);
+        if area.is_nan() || area.abs() <= 1e-12 {
+            return;
+        }
+        if area < 0.0 {
+            xy.swap(1, 2);
+            k.swap(1, 2);
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for p in xy {
+            x0 = x0.min(p[0]);
+            y0 = y0.min(p[1]);
+            x1 = x1.max(p[0]);
+            y1 = y1.max(p[1]);
+        }
+        if x1 < 0.0 || y1 < 0.0 || x0 > w || y0 > h {
+            return;
+        }
+        out.push(ScreenTri {
+            xy,
+            key: k,
+            inv_area: 1.0 / area.abs(),
+            id,
+            bbox: [
+                x0.floor().max(0.0) as i64,
+                y0.floor().max(0.0) as i64,
+                (x1.floor() as i64).min(cam.width as i64 - 1),
+                (y1.floor() as i64).min(cam.height as i64 - 1),
+            ],
+        });
+    };
+    let near = cam.znear;
+    scene
+        .triangles
+        .par_iter()
+        .enumerate()
+        .map(|(id, t)| {
+            let c = t.map(|v| cam_space[v as usize]);
+            let mut out = Vec::new();
+            let inside = c.iter().filter(|p| p.z >= near).count();
+            if inside == 3 {
+                build(id as u32, c, &mut out);
+            } else if inside > 0 {
+                // Sutherland–Hodgman against z = near, then a fan.
+                let mut poly = Vec::with_capacity(4);
+                for i in 0..3 {
+                    let (p, q) = (c[i], c[(i + 1) % 3]);
+                    if p.z >= near {
+                        poly.push(p);
+                    }
+                    if (p.z >= near) != (q.z >= near) {
+                        let t = (near - p.z) / (q.z - p.z);
+                        let mut m = p + (q - p) * t;
+                        m.z = near;
+                        poly.push(m);
+                    }
+                }
+                for i in 1..poly.len().saturating_sub(1) {
+                    build(id as u32, [poly[0], poly[i], poly[i + 1]], &mut out);
+                }
+            }
+            out
+        })
+        .flatten()
+        .collect()
+}
+
+/// One shaded sample.
+struct Shaded {
+    rgb: [f64; 3],
+    /// Bit i set when light i reaches the point (first 64 lights).
+    lit: u64,
+    normal: DVec3,
+}
+
+/// Shade triangle `tri` where the ray through (x, y) meets it.
+fn shade(scene: &Scene, bvh: &Bvh, model: Model, tri: u32, x: f64, y: f64) -> Shaded {
+    let cam = &scene.camera;
+    let (o, d) = cam.ray(x, y);
+    let [ia, ib, ic] = scene.triangles[tri as usize];
+    let (a, b, c) = (
+        scene.positions[ia as usize].as_dvec3(),
+        scene.positions[ib as usize].as_dvec3(),
+        scene.positions[ic as usize].as_dvec3(),
+    );
+    // Möller–Trumbore without bounds: the sample is inside by rasterisation.
+    let (e1, e2) = (b - a, c - a);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    let (mut u, mut v) = (1.0 / 3.0, 1.0 / 3.0);
+    if det.abs() > 1e-300 {
+        let s = o - a;
+        u = (s.dot(p) / det).clamp(0.0, 1.0);
+        v = (d.dot(s.cross(e1)) / det).clamp(0.0, 1.0 - u);
+    }
+    let hit = a + u * e1 + v * e2;
+    let mut ng = scene.face_normals[tri as usize].as_dvec3();
+    let mut n = match (
+        scene.normals[ia as usize],
+        scene.normals[ib as usize],
+        scene.normals[ic as usize],
+    ) {
+        (Some(na), Some(nb), Some(nc)) => {
+            ((1.0 - u - v) * na.as_dvec3() + u * nb.as_dvec3() + v * nc.as_dvec3())
+                .try_normalize()
+                .unwrap_or(ng)
+        }
+        _ => ng,
+    };
+    let view = -d;
+    if ng.dot(view) < 0.0 {
+        ng = -ng;
+        n = -n;
+    }
+    let material = &scene.materials[scene.tri_material[tri as usize] as usize];
+    let nv = n.dot(view);
+    let setup = material.setup(model, nv);
+    let mut rgb = material.emission;
+    let mut lit = 0u64;
+    let eps = 1e-6 * scene.extent + 1e-7 * hit.abs().max_element();
+    for (i, light) in scene.lights.iter().enumerate() {
+        let Some(inc) = light.incident(hit) else {
+            continue;
+        };
+        let l = inc.to_light;
+        let nl = n.dot(l);
+        if nl <= 0.0 {
+            continue;
+        }
+        let side = if ng.dot(l) >= 0.0 { 1.0 } else { -1.0 };
+        let origin = hit + ng * (side * eps);
+        let reach = if inc.distance.is_finite() {
+            inc.distance - 2.0 * eps
+        } else {
+            f64::INFINITY
+        };
+        if bvh.occluded(origin, l, reach, &[tri]) {
+            continue;
+        }
+        if i < 64 {
+            lit |= 1 << i;
+        }
+        let h = (l + view).normalize();
+        let f = setup.eval_cos(nl, nv, n.dot(h), h.dot(l));
+        for ch in 0..3 {
+            rgb[ch] += f[ch] * inc.irradiance[ch];
+        }
+    }
+    Shaded {
+        rgb,
+        lit,
+        normal: n,
+    }
+}
+
+/// Rasterise `tris` (indices into `screen`) at the n × n samples of pixel
+/// (px, py): the visible triangle and depth key of each sample.
+fn raster_pixel(
+    screen: &[ScreenTri],
+    tris: &[u32],
+    px: usize,
+    py: usize,
+    n: usize,
+) -> Vec<(u32, f64)> {
+    let mut out = vec![(u32::MAX, f64::NEG_INFINITY); n * n];
+    let (pxi, pyi) = (px as i64, py as i64);
+    for &t in tris {
+        let st = &screen[t as usize];
+        if pxi < st.bbox[0] || pxi > st.bbox[2] || pyi < st.bbox[1] || pyi > st.bbox[3] {
+            continue;
+        }
+        for (k, slot) in out.iter_mut().enumerate() {
+            let (x, y) = sample_position(px, py, k, n);
+            if let Some(key) = st.test(x, y) {
+                if key > slot.1 || (key == slot.1 && st.id < slot.0) {
+                    *slot = (st.id, key);
+                }
+            }
+        }
+    }
+    out
+}
+
+struct TileResult {
+    x0: usize,
+    y0: usize,
+    w: usize,
+    h: usize,
+    radiance: Vec<[f32; 3]>,
+    coverage: Vec<f32>,
+    depth: Vec<f32>,
+    normal: Vec<[f32; 3]>,
+    face_id: Vec<u32>,
+    sample_tri: Vec<u32>,
+    sample_depth: Vec<f32>,
+    refined: usize,
+}
+
+/// Render the face pass.
+pub fn render_faces(
+    scene: &Scene,
+    bvh: &Bvh,
+    model: Model,
+    sampling: Sampling,
+    progress: &indicatif::ProgressBar,
+) -> FaceBuffers {
+    let cam = &scene.camera;
+    let (width, height) = (cam.width, cam.height);
+    let screen = screen_triangles(scene);
+    let tiles_x = width.div_ceil(TILE);
+    let tiles_y = height.div_ceil(TILE);
+    // Bin in triangle order, so each tile's list is sorted.
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); tiles_x * tiles_y];
+    for (i, st) in screen.iter().enumerate() {
+        let (tx0, ty0) = (st.bbox[0] as usize / TILE, st.bbox[1] as usize / TILE);
+        let (tx1, ty1) = (st.bbox[2] as usize / TILE, st.bbox[3] as usize / TILE);
+        for ty in ty0..=ty1.min(tiles_y - 1) {
+            for tx in tx0..=tx1.min(tiles_x - 1) {
+                bins[ty * tiles_x + tx].push(i as u32);
+            }
+        }
+    }
+    progress.set_length((tiles_x * tiles_y) as u64);
+    let n0 = sampling.base.max(1);
+    let n1 = sampling.refine.max(n0);
+    let projection = cam.projection;
+    let tiles: Vec<TileResult> = (0..tiles_x * tiles_y)
+        .into_par_iter()
+        .map(|t| {
+            let (tx, ty) = (t % tiles_x, t / tiles_x);
+            let (x0, y0) = (tx * TILE, ty * TILE);
+            let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
+            let bin = &bins[t];
+            let mut r = TileResult {
+                x0,
+                y0,
+                w,
+                h,
+                radiance: vec![[0.0; 3]; w * h],
+                coverage: vec![0.0; w * h],
+                depth: vec![f32::INFINITY; w * h],
+                normal: vec![[0.0; 3]; w * h],
+                face_id: vec![0; w * h],
+                sample_tri: vec![u32::MAX; w * h * n0 * n0],
+                sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
+                refined: 0,
+            };
+            for py in y0..y0 + h {
+                for px in x0..x0 + w {
+                    let local = (py - y0) * w + (px - x0);
+                    let base = raster_pixel(&screen, bin, px, py, n0);
+                    for (k, &(id, key)) in base.iter().enumerate() {
+                        r.sample_tri[local * n0 * n0 + k] = id;
+                        if id != u32::MAX {
+                            r.sample_depth[local * n0 * n0 + k] =
+                                depth_of_key(projection, key) as f32;
+                        }
+                    }
+                    if base.iter().all(|s| s.0 == u32::MAX) {
+                        continue;
+                    }
+                    let mixed = base.iter().any(|s| s.0 != base[0].0);
+                    let shade_set = |samples: &[(u32, f64)], n: usize| {
+                        samples
+                            .iter()
+                            .enumerate()
+                            .map(|(k, &(id, key))| {
+                                (id != u32::MAX).then(|| {
+                                    let (x, y) = sample_position(px, py, k, n);
+                                    (shade(scene, bvh, model, id, x, y), id, key)
+                                })
+                            })
+                            .collect::<Vec<_>>()
+                    };
+                    let mut shaded = shade_set(&base, n0);
+                    let mut n = n0;
+                    let lit: Vec<u64> = shaded.iter().flatten().map(|s| s.0.lit).collect();
+                    let shadow_mixed = lit.iter().any(|&m| m != lit[0]);
+                    if (mixed || shadow_mixed) && n1 > n0 {
+                        let fine = raster_pixel(&screen, bin, px, py, n1);
+                        shaded = shade_set(&fine, n1);
+                        n = n1;
+                        r.refined += 1;
+                    }
+                    let count = (n * n) as f64;
+                    let mut sum = [0.0f64; 3];
+                    let mut nsum = DVec3::ZERO;
+                    let mut covered = 0usize;
+                    let mut nearest = f64::INFINITY;
+                    let mut ids: Vec<u32> = Vec::new();
+                    for (s, id, key) in shaded.iter().flatten() {
+                        for c in 0..3 {
+                            sum[c] += s.rgb[c];
+                        }
+                        nsum += s.normal;
+                        covered += 1;
+                        nearest = nearest.min(depth_of_key(projection, *key));
+                        ids.push(*id);
+                    }
+                    if ids.is_empty() {
+                        continue;
+                    }
+                    ids.sort_unstable();
+                    let (mut best, mut best_run, mut run) = (ids[0], 0usize, 0usize);
+                    for i in 0..ids.len() {
+                        run = if i > 0 && ids[i] == ids[i - 1] {
+                            run + 1
+                        } else {
+                            1
+                        };
+                        if run > best_run {
+                            best_run = run;
+                            best = ids[i];
+                        }
+                    }
+                    r.radiance[local] = sum.map(|v| (v / count) as f32);
+                    r.coverage[local] = (covered as f64 / count) as f32;
+                    r.depth[local] = nearest as f32;
+                    let nm = nsum.try_normalize().unwrap_or(DVec3::ZERO);
+                    r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
+                    r.face_id[local] = best + 1;
+                }
+            }
+            progress.inc(1);
+            r
+        })
+        .collect();
+    let mut out = FaceBuffers {
+        width,
+        height,
+        base: n0,
+        radiance: vec![[0.0; 3]; width * height],
+        coverage: vec![0.0; width * height],
+        depth: vec![f32::INFINITY; width * height],
+        normal: vec![[0.0; 3]; width * height],
+        face_id: vec![0; width * height],
+        sample_tri: vec![u32::MAX; width * height * n0 * n0],
+        sample_depth: vec![f32::INFINITY; width * height * n0 * n0],
+        refined_pixels: 0,
+    };
+    let ns = n0 * n0;
+    for t in tiles {
+        out.refined_pixels += t.refined;
+        for y in 0..t.h {
+            for x in 0..t.w {
+                let (l, g) = (y * t.w + x, (t.y0 + y) * width + t.x0 + x);
+                out.radiance[g] = t.radiance[l];
+                out.coverage[g] = t.coverage[l];
+                out.depth[g] = t.depth[l];
+                out.normal[g] = t.normal[l];
+                out.face_id[g] = t.face_id[l];
+                out.sample_tri[g * ns..(g + 1) * ns]
+                    .copy_from_slice(&t.sample_tri[l * ns..(l + 1) * ns]);
+                out.sample_depth[g * ns..(g + 1) * ns]
+                    .copy_from_slice(&t.sample_depth[l * ns..(l + 1) * ns]);
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,348 @@
+//! `edgeflux render`: the multi-pass CPU renderer.
+//!
+//! Stages: [`scene`] builds the world-space scene (camera, lights,
+//! materials, annotated edges) → [`bvh`] for shadow rays → [`face`], the
+//! rasterised, supersampled face pass → [`crate::edge_pass`], the fillets
+//! as a luminous wireframe → the composite `edge + face × (1 − edge.A)` →
+//! [`output`]: a multi-layer EXR and PNG previews.
+
+pub mod bvh;
+pub mod face;
+pub mod output;
+pub mod scene;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::edge_pass::splat::{render_edges, EdgeBuffers};
+use crate::error::{Error, Result};
+use crate::load::{load, Loaded, ReadOptions};
+use crate::shade::principled::Model;
+pub use face::{FaceBuffers, Sampling};
+pub use scene::{CameraChoice, Scene};
+
+/// Largest accepted image side, in pixels.
+pub const MAX_SIDE: usize = 16384;
+
+/// Settings of one render.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    pub width: usize,
+    pub height: usize,
+    pub camera: CameraChoice,
+    /// Exposure of the PNG previews, in stops (the EXR stays linear).
+    pub exposure: f64,
+    pub model: Model,
+    pub sampling: Sampling,
+    /// Write float16 instead of float32.
+    pub half: bool,
+    /// Also write depth, normal, face-id and edge-id layers.
+    pub extra_layers: bool,
+    /// Directory for PNG previews, if any.
+    pub png: Option<PathBuf>,
+    pub quiet: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: 960,
+            height: 720,
+            camera: CameraChoice::First,
+            exposure: 0.0,
+            model: Model::Principled,
+            sampling: Sampling::default(),
+            half: false,
+            extra_layers: true,
+            png: None,
+            quiet: false,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// Refuse sizes and rates that cannot make a sensible image.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [("--width", self.width), ("--height", self.height)] {
+            if v == 0 || v > MAX_SIDE {
+                return Err(Error::Options(format!(
+                    "{name} {v}: must be between 1 and {MAX_SIDE} pixels"
+                )));
+            }
+        }
+        if self.width * self.height > 64 << 20 {
+            return Err(Error::Options(format!(
+                "{}×{}: more than 64 megapixels; render in pieces",
+                self.width, self.height
+            )));
+        }
+        let s = self.sampling;
+        if s.base == 0 || s.base > 16 || s.refine > 64 {
+            return Err(Error::Options(format!(
+                "samples {}² (refined {}²): the base must be 1–16 per side, the refinement at most 64",
+                s.base, s.refine
+            )));
+        }
+        if let Model::Blinn { exponent } = self.model {
+            if !(exponent.is_finite() && (0.0..=100_000.0).contains(&exponent)) {
+                return Err(Error::Options(format!(
+                    "--exponent {exponent}: must be between 0 and 100000"
+                )));
+            }
+        }
+        if !self.exposure.is_finite() || self.exposure.abs() > 64.0 {
+            return Err(Error::Options(format!(
+                "--exposure {}: must be within ±64 stops",
+                self.exposure
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A finished render.
+pub struct Frame {
+    pub width: usize,
+    pub height: usize,
+    pub face: FaceBuffers,
+    pub edge: EdgeBuffers,
+    pub composite: Vec<[f32; 3]>,
+    pub composite_alpha: Vec<f32>,
+    pub summary: Summary,
+}
+
+/// What a render did, for the one-line report.
+#[derive(Clone, Debug, Default)]
+pub struct Summary {
+    pub seconds: f64,
+    pub face_seconds: f64,
+    pub edge_seconds: f64,
+    pub triangles: usize,
+    pub edges: usize,
+    pub edges_drawn: usize,
+    pub lights: usize,
+    pub default_lights: bool,
+    pub camera: String,
+    /// The input was not annotated and was annotated in memory.
+    pub annotated_in_memory: bool,
+    pub warnings: Vec<String>,
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "rendered in {:.2} s (faces {:.2} s, edges {:.2} s): {} triangles, {} edges ({} in view), {} light{}{}, camera {}",
+            self.seconds,
+            self.face_seconds,
+            self.edge_seconds,
+            self.triangles,
+            self.edges,
+            self.edges_drawn,
+            self.lights,
+            if self.lights == 1 { "" } else { "s" },
+            if self.default_lights { " (default rig)" } else { "" },
+            self.camera
+        )
+    }
+}
+
+fn progress_bar(quiet: bool, label: &'static str) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix:>6} [{bar:32}] {pos}/{len} {elapsed}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label);
+    bar
+}
+
+/// Render a loaded document. An unannotated input is annotated in memory
+/// with the default settings (reported in the summary).
+pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
+    options.validate()?;
+    let start = Instant::now();
+    let mut warnings = loaded.warnings.clone();
+    let stored = crate::stored::read_stored(&loaded.document)?;
+    let annotated_in_memory = stored.is_none();
+    let stored = match stored {
+        Some(s) => s,
+        None => {
+            let annotation = crate::annotate(loaded, &crate::AnnotateOptions::default())?;
+            annotation_to_stored(&annotation)
+        }
+    };
+    let scene = scene::build(
+        loaded,
+        Some(&stored),
+        &options.camera,
+        options.width,
+        options.height,
+    )?;
+    warnings.extend(scene.warnings.iter().cloned());
+    let bvh = bvh::Bvh::build(&scene.positions, &scene.triangles);
+    let bar = progress_bar(options.quiet, "faces");
+    let t_face = Instant::now();
+    let face = face::render_faces(&scene, &bvh, options.model, options.sampling, &bar);
+    bar.finish_and_clear();
+    let face_seconds = t_face.elapsed().as_secs_f64();
+    if face.coverage.iter().all(|&c| c == 0.0) {
+        warnings.push(format!(
+            "no geometry is in view of camera '{}'; the image is empty",
+            scene.camera.name
+        ));
+    }
+    let bar = progress_bar(options.quiet, "edges");
+    let t_edge = Instant::now();
+    let edge = render_edges(&scene, &bvh, &face, options.model, &bar);
+    bar.finish_and_clear();
+    let edge_seconds = t_edge.elapsed().as_secs_f64();
+    let n = options.width * options.height;
+    let mut composite = vec![[0.0f32; 3]; n];
+    let mut composite_alpha = vec![0.0f32; n];
+    for i in 0..n {
+        let a = edge.coverage[i];
+        for c in 0..3 {
+            composite[i][c] = edge.radiance[i][c] + face.radiance[i][c] * (1.0 - a);
+        }
+        composite_alpha[i] = face.coverage[i].max(a);
+    }
+    let summary = Summary {
+        seconds: start.elapsed().as_secs_f64(),
+        face_seconds,
+        edge_seconds,
+        triangles: scene.triangles.len(),
+        edges: scene.edges.len(),
+        edges_drawn: edge.drawn,
+        lights: scene.lights.len(),
+        default_lights: scene.default_lights,
+        camera: scene.camera.name.clone(),
+        annotated_in_memory,
+        warnings,
+    };
+    Ok(Frame {
+        width: options.width,
+        height: options.height,
+        face,
+        edge,
+        composite,
+        composite_alpha,
+        summary,
+    })
+}
+
+/// The in-memory form of a fresh annotation, as [`crate::stored`] reads it.
+fn annotation_to_stored(annotation: &crate::Annotation) -> Vec<crate::stored::StoredMesh> {
+    annotation
+        .meshes
+        .iter()
+        .map(|m| crate::stored::StoredMesh {
+            mesh: m.mesh,
+            record: serde_json::Value::Null,
+            edges: m.edges.clone(),
+        })
+        .collect()
+}
+
+fn split(rgb: &[[f32; 3]], c: usize) -> Vec<f32> {
+    rgb.iter().map(|p| p[c]).collect()
+}
+
+/// Write `frame` to `out` (EXR) and, if asked, PNG previews.
+pub fn write_frame(frame: &Frame, out: &Path, options: &RenderOptions) -> Result<Vec<PathBuf>> {
+    use output::{Plane, PlaneData};
+    let mut planes = Vec::new();
+    for (layer, rgb, alpha) in [
+        ("face", &frame.face.radiance, None),
+        ("edge", &frame.edge.radiance, Some(&frame.edge.coverage)),
+        ("composite", &frame.composite, Some(&frame.composite_alpha)),
+    ] {
+        for (c, name) in ["R", "G", "B"].iter().enumerate() {
+            planes.push(Plane {
+                name: format!("{layer}.{name}"),
+                data: PlaneData::Float(split(rgb, c)),
+            });
+        }
+        if let Some(a) = alpha {
+            planes.push(Plane {
+                name: format!("{layer}.A"),
+                data: PlaneData::Float(a.clone()),
+            });
+        }
+    }
+    if options.extra_layers {
+        planes.push(Plane {
+            name: "depth.Z".into(),
+            data: PlaneData::Float(frame.face.depth.clone()),
+        });
+        for (c, name) in ["X", "Y", "Z"].iter().enumerate() {
+            planes.push(Plane {
+                name: format!("normal.{name}"),
+                data: PlaneData::Float(split(&frame.face.normal, c)),
+            });
+        }
+        planes.push(Plane {
+            name: "faceid".into(),
+            data: PlaneData::Id(&frame.face.face_id),
+        });
+        planes.push(Plane {
+            name: "edgeid".into(),
+            data: PlaneData::Id(&frame.edge.edge_id),
+        });
+    }
+    output::write_exr(out, frame.width, frame.height, planes, options.half)?;
+    let mut written = vec![out.to_path_buf()];
+    if let Some(dir) = &options.png {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Write {
+            file: dir.clone(),
+            source,
+        })?;
+        let e = options.exposure;
+        let face = output::preview(frame.width, frame.height, &frame.face.radiance, e);
+        let edge = output::preview(frame.width, frame.height, &frame.edge.radiance, e);
+        let comp = output::preview(frame.width, frame.height, &frame.composite, e);
+        for (name, img) in [
+            ("face.png", &face),
+            ("edge.png", &edge),
+            ("composite.png", &comp),
+        ] {
+            let p = dir.join(name);
+            output::save_png(&p, img)?;
+            written.push(p);
+        }
+        let sheet = output::contact_sheet(&[&face, &edge, &comp]);
+        let p = dir.join("contact.png");
+        output::save_png(&p, &sheet)?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+/// Load, render and write: the library form of `edgeflux render`.
+pub fn render_file(
+    input: &Path,
+    out: &Path,
+    read: &ReadOptions,
+    options: &RenderOptions,
+) -> Result<(Summary, Vec<PathBuf>)> {
+    options.validate()?;
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            return Err(Error::Write {
+                file: out.to_path_buf(),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    format!("directory {} does not exist", parent.display()),
+                ),
+            });
+        }
+    }
+    let loaded = load(input, read)?;
+    let frame = render(&loaded, options)?;
+    let written = write_frame(&frame, out, options)?;
+    Ok((frame.summary, written))
+}

@@ -1,0 +1,743 @@
+//! The scene to render, in world space: triangles with their materials,
+//! the camera, the lights, and the annotated edges of every mesh instance.
+//!
+//! Conventions follow what Blender's glTF importer gives Cycles (physics
+//! notes §4), so that our values equal Cycles' for the same file:
+//! - cameras: `yfov` is the vertical field of view whatever the aspect
+//!   ratio (sensor fit vertical); orthographic `ymag` is the half height;
+//! - point and spot lights of c candela have intensity I = c/683 W/sr
+//!   times their colour; a directional light of c lux gives c/683 W/m²;
+//! - a spot of outer cone angle o and inner cone angle i is masked by
+//!   smoothstep((cos a − cos o) / ((1 − cos o)(1 − i/o)));
+//! - `range` is ignored, as the importer does.
+
+use glam::{DMat3, DMat4, DVec3, Mat4, Vec3};
+use serde_json::Value;
+
+use crate::annotate::AnnotatedEdge;
+use crate::error::{Error, Result};
+use crate::load::{walk_nodes, Loaded};
+use crate::shade::principled::Material;
+use crate::stored::StoredMesh;
+
+/// Lumens per watt of Blender's importer conversion.
+const LM_PER_W: f64 = 683.0;
+
+/// The camera's projection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Vertical field of view in radians.
+    Perspective { yfov: f64 },
+    /// Half the view's height in world units.
+    Orthographic { ymag: f64 },
+}
+
+/// A pinhole or orthographic camera over a `width × height` pixel image,
+/// pixel (0, 0) at the top left, pixel centres at half-integers.
+#[derive(Clone, Debug)]
+pub struct Camera {
+    pub name: String,
+    pub eye: DVec3,
+    /// Orthonormal basis: the camera looks along −`back`.
+    pub right: DVec3,
+    pub up: DVec3,
+    pub back: DVec3,
+    pub projection: Projection,
+    pub znear: f64,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl Camera {
+    /// Pixels per unit of image-plane coordinate: the focal length in
+    /// pixels (perspective) or pixels per world unit (orthographic).
+    pub fn scale(&self) -> f64 {
+        let half_h = self.height as f64 / 2.0;
+        match self.projection {
+            Projection::Perspective { yfov } => half_h / (yfov / 2.0).tan(),
+            Projection::Orthographic { ymag } => half_h / ymag,
+        }
+    }
+
+    /// World point → camera space (x right, y up, z = depth in front).
+    pub fn to_camera(&self, p: DVec3) -> DVec3 {
+        let q = p - self.eye;
+        DVec3::new(q.dot(self.right), q.dot(self.up), -q.dot(self.back))
+    }
+
+    /// Camera space → pixel coordinates (x, y) and depth; `None` behind the
+    /// near plane.
+    pub fn project_camera(&self, c: DVec3) -> Option<(f64, f64, f64)> {
+        if c.z < self.znear {
+            return None;
+        }
+        let s = self.scale();
+        let (cx, cy) = (self.width as f64 / 2.0, self.height as f64 / 2.0);
+        Some(match self.projection {
+            Projection::Perspective { .. } => (cx + s * c.x / c.z, cy - s * c.y / c.z, c.z),
+            Projection::Orthographic { .. } => (cx + s * c.x, cy - s * c.y, c.z),
+        })
+    }
+
+    /// World point → pixel coordinates and depth.
+    pub fn project(&self, p: DVec3) -> Option<(f64, f64, f64)> {
+        self.project_camera(self.to_camera(p))
+    }
+
+    /// The primary ray through pixel position (x, y): origin and unit
+    /// direction.
+    pub fn ray(&self, x: f64, y: f64) -> (DVec3, DVec3) {
+        let s = self.scale();
+        let (u, v) = (
+            (x - self.width as f64 / 2.0) / s,
+            (self.height as f64 / 2.0 - y) / s,
+        );
+        match self.projection {
+            Projection::Perspective { .. } => (
+                self.eye,
+                (u * self.right + v * self.up - self.back).normalize(),
+            ),
+            Projection::Orthographic { .. } => {
+                (self.eye + u * self.right + v * self.up, -self.back)
+            }
+        }
+    }
+
+    /// Unit direction from world point `p` towards the viewer.
+    pub fn view_direction(&self, p: DVec3) -> DVec3 {
+        match self.projection {
+            Projection::Perspective { .. } => (self.eye - p).normalize(),
+            Projection::Orthographic { .. } => self.back,
+        }
+    }
+
+    /// The 2×3 Jacobian of the pixel projection at camera-space point `c`,
+    /// applied to the world vector `d`.
+    pub fn project_vector(&self, c: DVec3, d: DVec3) -> [f64; 2] {
+        let s = self.scale();
+        let dc = DVec3::new(d.dot(self.right), d.dot(self.up), -d.dot(self.back));
+        match self.projection {
+            Projection::Perspective { .. } => {
+                let iz = 1.0 / c.z;
+                [
+                    s * (dc.x * iz - c.x * dc.z * iz * iz),
+                    -s * (dc.y * iz - c.y * dc.z * iz * iz),
+                ]
+            }
+            Projection::Orthographic { .. } => [s * dc.x, -s * dc.y],
+        }
+    }
+}
+
+/// A light, in Cycles' units.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Light {
+    /// Radiant intensity per channel (W/sr), at `position`.
+    Point {
+        position: DVec3,
+        intensity: [f64; 3],
+    },
+    /// A point light masked to a cone around `direction` (unit, the way
+    /// the light points).
+    Spot {
+        position: DVec3,
+        direction: DVec3,
+        intensity: [f64; 3],
+        cos_outer: f64,
+        /// (1 − cos outer) × blend; 0 for a hard edge.
+        smooth: f64,
+    },
+    /// Irradiance per channel (W/m²) on a surface facing the light, which
+    /// shines along `direction`.
+    Sun {
+        direction: DVec3,
+        irradiance: [f64; 3],
+    },
+}
+
+/// Light arriving at a point: unit direction towards the light, distance
+/// (infinite for the sun) and irradiance on a surface facing it.
+#[derive(Clone, Copy, Debug)]
+pub struct Incident {
+    pub to_light: DVec3,
+    pub distance: f64,
+    pub irradiance: [f64; 3],
+}
+
+/// 3t² − 2t³ on t clamped to [0, 1].
+fn smoothstep(t: f64) -> f64 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+impl Light {
+    /// The light arriving at `p`, or `None` where it sends nothing.
+    pub fn incident(&self, p: DVec3) -> Option<Incident> {
+        match self {
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let d = *position - p;
+                let d2 = d.length_squared();
+                (d2 > 0.0).then(|| Incident {
+                    to_light: d / d2.sqrt(),
+                    distance: d2.sqrt(),
+                    irradiance: intensity.map(|i| i / d2),
+                })
+            }
+            Light::Spot {
+                position,
+                direction,
+                intensity,
+                cos_outer,
+                smooth,
+            } => {
+                let d = *position - p;
+                let d2 = d.length_squared();
+                if d2 <= 0.0 {
+                    return None;
+                }
+                let to_light = d / d2.sqrt();
+                let cos_a = -to_light.dot(*direction);
+                if cos_a <= *cos_outer {
+                    return None;
+                }
+                let mask = if *smooth > 0.0 {
+                    smoothstep((cos_a - cos_outer) / smooth)
+                } else {
+                    1.0
+                };
+                Some(Incident {
+                    to_light,
+                    distance: d2.sqrt(),
+                    irradiance: intensity.map(|i| i * mask / d2),
+                })
+            }
+            Light::Sun {
+                direction,
+                irradiance,
+            } => Some(Incident {
+                to_light: -*direction,
+                distance: f64::INFINITY,
+                irradiance: *irradiance,
+            }),
+        }
+    }
+}
+
+/// An annotated feature edge in world space, with the fillet it stands for.
+#[derive(Clone, Debug)]
+pub struct WorldEdge {
+    /// Number in the edge-id AOV: k + 1 for annotated edge k, counted over
+    /// the annotated meshes in document order (as the reference masks).
+    pub id: u32,
+    pub p0: DVec3,
+    pub p1: DVec3,
+    /// The edge frame: U = nA, W ⟂ U in the plane of nA and nB with
+    /// N(φ1) = nB; φ ∈ `phi`.
+    pub u: DVec3,
+    pub w: DVec3,
+    pub phi: [f64; 2],
+    pub radius: f64,
+    pub concave: bool,
+    /// Global triangle ids of faces A and B.
+    pub faces: [u32; 2],
+    pub material: u32,
+}
+
+/// Everything the passes need.
+pub struct Scene {
+    pub positions: Vec<Vec3>,
+    /// Per-vertex world normals, or empty for a vertex of a mesh without
+    /// normals (flat faces).
+    pub normals: Vec<Option<Vec3>>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Flat world normal of each triangle (orientation from its winding,
+    /// corrected for mirroring transforms).
+    pub face_normals: Vec<Vec3>,
+    pub tri_material: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub camera: Camera,
+    pub edges: Vec<WorldEdge>,
+    /// Scene size (bounding-box diagonal), for tolerances.
+    pub extent: f64,
+    pub warnings: Vec<String>,
+    /// True when the lights are the default rig.
+    pub default_lights: bool,
+}
+
+/// How to pick the camera.
+#[derive(Clone, Debug, Default)]
+pub enum CameraChoice {
+    /// The first camera of the default scene, else a default view.
+    #[default]
+    First,
+    /// A camera node, by its index among the scene's camera nodes.
+    Index(usize),
+    /// A camera node or camera by name.
+    Name(String),
+}
+
+/// View direction (towards the camera) of the default camera, as the
+/// fixture scenes: front-right-top.
+pub const DEFAULT_VIEW: [f64; 3] = [1.0, 0.9, 1.4];
+/// Vertical field of view of the default camera, radians (40°).
+pub const DEFAULT_YFOV: f64 = 0.698_131_700_797_731_8;
+
+fn mat3_of(m: &Mat4) -> DMat3 {
+    DMat3::from_mat4(m.as_dmat4())
+}
+
+fn rgb(v: Option<&Value>, default: [f64; 3]) -> [f64; 3] {
+    match v.and_then(Value::as_array) {
+        Some(a) if a.len() >= 3 => {
+            let c = |i: usize| a[i].as_f64().unwrap_or(default[i]);
+            [c(0), c(1), c(2)]
+        }
+        _ => default,
+    }
+}
+
+fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
+    let json = &loaded.document.json;
+    let list = json
+        .get("materials")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    let mut out = Vec::new();
+    for (i, m) in list.iter().enumerate() {
+        let pbr = m.get("pbrMetallicRoughness");
+        let f = |key: &str, d: f64| {
+            pbr.and_then(|p| p.get(key))
+                .and_then(Value::as_f64)
+                .unwrap_or(d)
+        };
+        let base = rgb(pbr.and_then(|p| p.get("baseColorFactor")), [1.0; 3]);
+        for tex in ["baseColorTexture", "metallicRoughnessTexture"] {
+            if pbr.and_then(|p| p.get(tex)).is_some() {
+                warnings.push(format!(
+                    "materials[{i}].pbrMetallicRoughness.{tex}: textures are not supported yet; using the factors only"
+                ));
+            }
+        }
+        for tex in ["normalTexture", "occlusionTexture", "emissiveTexture"] {
+            if m.get(tex).is_some() {
+                warnings.push(format!(
+                    "materials[{i}].{tex}: textures are not supported yet; ignored"
+                ));
+            }
+        }
+        out.push(Material {
+            base_color: base,
+            metallic: f("metallicFactor", 1.0),
+            roughness: f("roughnessFactor", 1.0),
+            emission: rgb(m.get("emissiveFactor"), [0.0; 3]),
+        });
+    }
+    out
+}
+
+fn lights(loaded: &Loaded, nodes: &[(usize, Mat4)]) -> Vec<Light> {
+    let json = &loaded.document.json;
+    let defs = json
+        .pointer("/extensions/KHR_lights_punctual/lights")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    let mut out = Vec::new();
+    for &(n, world) in nodes {
+        let Some(index) = json
+            .pointer(&format!("/nodes/{n}/extensions/KHR_lights_punctual/light"))
+            .and_then(Value::as_u64)
+        else {
+            continue;
+        };
+        let Some(def) = defs.get(index as usize) else {
+            continue;
+        };
+        let w = world.as_dmat4();
+        let position = w.transform_point3(DVec3::ZERO);
+        let direction = w
+            .transform_vector3(DVec3::NEG_Z)
+            .try_normalize()
+            .unwrap_or(DVec3::NEG_Z);
+        let colour = rgb(def.get("color"), [1.0; 3]);
+        let value = def.get("intensity").and_then(Value::as_f64).unwrap_or(1.0) / LM_PER_W;
+        let power = colour.map(|c| c * value);
+        match def.get("type").and_then(Value::as_str) {
+            Some("point") => out.push(Light::Point {
+                position,
+                intensity: power,
+            }),
+            Some("spot") => {
+                let spot = def.get("spot");
+                let get = |k: &str, d: f64| {
+                    spot.and_then(|s| s.get(k))
+                        .and_then(Value::as_f64)
+                        .unwrap_or(d)
+                };
+                let outer = get("outerConeAngle", std::f64::consts::FRAC_PI_4);
+                let inner = get("innerConeAngle", 0.0);
+                let blend = if outer > 0.0 {
+                    (1.0 - inner / outer).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                out.push(Light::Spot {
+                    position,
+                    direction,
+                    intensity: power,
+                    cos_outer: outer.cos(),
+                    smooth: (1.0 - outer.cos()) * blend,
+                });
+            }
+            Some("directional") => out.push(Light::Sun {
+                direction,
+                irradiance: power,
+            }),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The camera nodes of the scene, in walk order, with their cameras.
+fn camera_nodes(loaded: &Loaded, nodes: &[(usize, Mat4)]) -> Vec<(usize, usize, Mat4)> {
+    nodes
+        .iter()
+        .filter_map(|&(n, w)| {
+            loaded.document.root.nodes[n]
+                .camera
+                .map(|c| (n, c.value(), w))
+        })
+        .filter(|&(_, c, _)| c < loaded.document.root.cameras.len())
+        .collect()
+}
+
+/// Build the world-space scene of `loaded` for a `width × height` image.
+pub fn build(
+    loaded: &Loaded,
+    stored: Option<&[StoredMesh]>,
+    choice: &CameraChoice,
+    width: usize,
+    height: usize,
+) -> Result<Scene> {
+    let doc = &loaded.document;
+    let file = doc.file.clone();
+    let mut warnings = Vec::new();
+    let nodes = walk_nodes(doc)?;
+    let instances = crate::load::walk_scenes(doc)?;
+    let mut materials = materials(loaded, &mut warnings);
+    let default_material = materials.len() as u32;
+    materials.push(Material::default());
+
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    let mut triangles = Vec::new();
+    let mut face_normals = Vec::new();
+    let mut tri_material = Vec::new();
+    let mut edges = Vec::new();
+    // Edge ids count over the annotated meshes in document order.
+    let mut id_base = std::collections::HashMap::new();
+    if let Some(stored) = stored {
+        let mut next = 1u32;
+        for s in stored {
+            id_base.insert(s.mesh, next);
+            next += s.edges.len() as u32;
+        }
+    }
+    let mut warned_default_material = false;
+    for inst in &instances {
+        let Some(mesh) = loaded.meshes.iter().find(|m| m.index == inst.mesh) else {
+            continue;
+        };
+        let world = inst.world;
+        let normal_matrix = mat3_of(&world).inverse().transpose();
+        let mirrored = mat3_of(&world).determinant() < 0.0;
+        let first_vertex = positions.len() as u32;
+        let first_triangle = triangles.len() as u32;
+        positions.extend(mesh.positions.iter().map(|&p| world.transform_point3(p)));
+        match &mesh.normals {
+            Some(ns) => normals.extend(ns.iter().map(|n| {
+                (normal_matrix * n.as_dvec3())
+                    .try_normalize()
+                    .map(|v| v.as_vec3())
+            })),
+            None => normals.extend(std::iter::repeat_n(None, mesh.positions.len())),
+        }
+        for prim in &mesh.primitives {
+            let material = match prim.material {
+                Some(m) if m < materials.len() - 1 => m as u32,
+                _ => {
+                    if !warned_default_material {
+                        warnings.push(format!(
+                            "meshes[{}].primitives[{}]: no material; using glTF's default (white, metallic 1, roughness 1)",
+                            mesh.index, prim.primitive
+                        ));
+                        warned_default_material = true;
+                    }
+                    default_material
+                }
+            };
+            for t in 0..prim.triangle_count {
+                let tri = mesh.triangles[(prim.first_triangle + t) as usize];
+                let [a, b, c] = tri.map(|i| positions[(first_vertex + i) as usize].as_dvec3());
+                let mut n = (b - a).cross(c - a);
+                if mirrored {
+                    n = -n;
+                }
+                face_normals.push(n.try_normalize().unwrap_or(DVec3::Z).as_vec3());
+                triangles.push(tri.map(|i| first_vertex + i));
+                tri_material.push(material);
+            }
+        }
+        // The instance's annotated edges.
+        if let Some(s) = stored.and_then(|s| s.iter().find(|s| s.mesh == inst.mesh)) {
+            let base = id_base[&inst.mesh];
+            let wd = world.as_dmat4();
+            let scale = mat3_of(&world).determinant().abs().cbrt();
+            for (k, e) in s.edges.iter().enumerate() {
+                if let Some(we) = world_edge(
+                    e,
+                    &wd,
+                    &normal_matrix,
+                    scale,
+                    first_triangle,
+                    base + k as u32,
+                    &tri_material,
+                ) {
+                    edges.push(we);
+                }
+            }
+        }
+    }
+    if triangles.is_empty() {
+        return Err(Error::Empty {
+            file,
+            message: "the scene has no triangles to render".into(),
+        });
+    }
+
+    let (lo, hi) = positions.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(p.as_dvec3()), hi.max(p.as_dvec3())),
+    );
+    let extent = (hi - lo).length().max(1e-9);
+    let camera = pick_camera(loaded, &nodes, choice, width, height, lo, hi)?;
+    let mut lights = lights(loaded, &nodes);
+    let default_lights = lights.is_empty();
+    if default_lights {
+        let centre = (lo + hi) / 2.0;
+        let to_eye = camera.eye - centre;
+        let dir = to_eye.try_normalize().unwrap_or(camera.back);
+        let distance = to_eye.length().max(extent);
+        lights =
+            crate::parts::scene::paper_lights(centre.as_vec3(), dir.as_vec3(), distance as f32)
+                .into_iter()
+                .filter_map(|l| match l {
+                    crate::parts::scene::Light::Point { position, candela } => Some(Light::Point {
+                        position: position.as_dvec3(),
+                        intensity: [candela as f64 / LM_PER_W; 3],
+                    }),
+                    _ => None,
+                })
+                .collect();
+    }
+    Ok(Scene {
+        positions,
+        normals,
+        triangles,
+        face_normals,
+        tri_material,
+        materials,
+        lights,
+        camera,
+        edges,
+        extent,
+        warnings,
+        default_lights,
+    })
+}
+
+fn world_edge(
+    e: &AnnotatedEdge,
+    world: &DMat4,
+    normal_matrix: &DMat3,
+    scale: f64,
+    first_triangle: u32,
+    id: u32,
+    tri_material: &[u32],
+) -> Option<WorldEdge> {
+    let p0 = world.transform_point3(e.p0.as_dvec3());
+    let p1 = world.transform_point3(e.p1.as_dvec3());
+    let u = (*normal_matrix * e.normal_a.as_dvec3()).try_normalize()?;
+    let nb = (*normal_matrix * e.normal_b.as_dvec3()).try_normalize()?;
+    let w = (nb - nb.dot(u) * u).try_normalize()?;
+    let faces = e.faces.map(|f| first_triangle + f);
+    let material = *tri_material.get(faces[0] as usize)?;
+    Some(WorldEdge {
+        id,
+        p0,
+        p1,
+        u,
+        w,
+        phi: [e.phi[0] as f64, e.phi[1] as f64],
+        radius: e.radius as f64 * scale,
+        concave: e.flags & crate::annotate::flags::CONCAVE != 0,
+        faces,
+        material,
+    })
+}
+
+fn pick_camera(
+    loaded: &Loaded,
+    nodes: &[(usize, Mat4)],
+    choice: &CameraChoice,
+    width: usize,
+    height: usize,
+    lo: DVec3,
+    hi: DVec3,
+) -> Result<Camera> {
+    let doc = &loaded.document;
+    let cams = camera_nodes(loaded, nodes);
+    let list = || {
+        cams.iter()
+            .enumerate()
+            .map(|(i, &(n, c, _))| {
+                let name = doc.root.nodes[n]
+                    .name
+                    .clone()
+                    .or_else(|| doc.root.cameras[c].name.clone())
+                    .unwrap_or_else(|| format!("nodes[{n}]"));
+                format!("{i}: {name}")
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let chosen = match choice {
+        CameraChoice::First => cams.first().copied(),
+        CameraChoice::Index(i) => Some(*cams.get(*i).ok_or_else(|| {
+            Error::Options(format!(
+                "--camera {i}: {} has {} camera(s) in its scene{}",
+                doc.file.display(),
+                cams.len(),
+                if cams.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", list())
+                }
+            ))
+        })?),
+        CameraChoice::Name(name) => Some(
+            *cams
+                .iter()
+                .find(|&&(n, c, _)| {
+                    doc.root.nodes[n].name.as_deref() == Some(name)
+                        || doc.root.cameras[c].name.as_deref() == Some(name)
+                })
+                .ok_or_else(|| {
+                    Error::Options(format!(
+                        "--camera {name}: no camera of that name in {} (cameras: {})",
+                        doc.file.display(),
+                        if cams.is_empty() {
+                            "none".to_string()
+                        } else {
+                            list()
+                        }
+                    ))
+                })?,
+        ),
+    };
+    let centre = (lo + hi) / 2.0;
+    let radius = ((hi - lo).length() / 2.0).max(1e-9);
+    let Some((n, c, world)) = chosen else {
+        // Default: frame the bounding sphere from DEFAULT_VIEW.
+        let dir = DVec3::from_array(DEFAULT_VIEW).normalize();
+        let distance = radius / (DEFAULT_YFOV / 2.0).sin() * 1.05;
+        let back = dir;
+        let right = DVec3::Y.cross(back).try_normalize().unwrap_or(DVec3::X);
+        let up = back.cross(right);
+        return Ok(Camera {
+            name: "default".into(),
+            eye: centre + dir * distance,
+            right,
+            up,
+            back,
+            projection: Projection::Perspective { yfov: DEFAULT_YFOV },
+            znear: distance * 1e-3,
+            width,
+            height,
+        });
+    };
+    let cam = &doc.root.cameras[c];
+    let w = world.as_dmat4();
+    let eye = w.transform_point3(DVec3::ZERO);
+    let right = w.transform_vector3(DVec3::X).normalize();
+    let up0 = w.transform_vector3(DVec3::Y);
+    let back0 = w.transform_vector3(DVec3::Z);
+    // Orthonormalise (a node may carry scale or shear).
+    let back = back0.normalize();
+    let right = (right - right.dot(back) * back).normalize();
+    let up = back.cross(right);
+    let _ = up0;
+    let path = format!("cameras[{c}]");
+    let json = doc
+        .json
+        .pointer(&format!("/cameras/{c}"))
+        .cloned()
+        .unwrap_or(Value::Null);
+    let (projection, znear) = match json.get("type").and_then(Value::as_str) {
+        Some("orthographic") => {
+            let o = json.get("orthographic");
+            let ymag = o
+                .and_then(|o| o.get("ymag"))
+                .and_then(Value::as_f64)
+                .unwrap_or(1.0);
+            let znear = o
+                .and_then(|o| o.get("znear"))
+                .and_then(Value::as_f64)
+                .unwrap_or(0.0);
+            if ymag.is_nan() || ymag <= 0.0 {
+                return Err(doc.invalid(
+                    &path,
+                    format!("orthographic ymag must be positive, is {ymag}"),
+                ));
+            }
+            (Projection::Orthographic { ymag }, znear)
+        }
+        _ => {
+            let p = json.get("perspective");
+            let yfov = p
+                .and_then(|p| p.get("yfov"))
+                .and_then(Value::as_f64)
+                .unwrap_or(DEFAULT_YFOV);
+            let znear = p
+                .and_then(|p| p.get("znear"))
+                .and_then(Value::as_f64)
+                .unwrap_or(1e-3);
+            if !(yfov > 0.0 && yfov < std::f64::consts::PI) {
+                return Err(doc.invalid(&path, format!("yfov must be in (0, π), is {yfov}")));
+            }
+            (Projection::Perspective { yfov }, znear.max(1e-9))
+        }
+    };
+    let name = doc.root.nodes[n]
+        .name
+        .clone()
+        .or_else(|| cam.name.clone())
+        .unwrap_or_else(|| format!("nodes[{n}]"));
+    Ok(Camera {
+        name,
+        eye,
+        right,
+        up,
+        back,
+        projection,
+        znear,
+        width,
+        height,
+    })
+}

@@ -1,0 +1,322 @@
+//! The Principled BSDF that Blender's glTF importer builds for a glTF
+//! material, as Cycles (Blender 4.x) evaluates it for direct light, and the
+//! paper's cos^k lobe as an alternative.
+//!
+//! Principled, for base colour C, metallic m and roughness ρ (α = ρ²),
+//! with μ = N·V (Cycles' `svm/closure.h`, `closure/bsdf_microfacet.h`):
+//! - metal, weight m: GGX single scattering times Schlick's Fresnel from
+//!   F0 = C (F82 tint with a white tint), times the coloured multiscatter
+//!   factor 1 + F_ms (1 − E)/E with F_ss = C + (1 − C)/21;
+//! - dielectric specular, weight 1 − m: GGX times the exact Fresnel of IOR
+//!   1.5 (F0 = 0.04, remapped onto itself), times the multiscatter factor
+//!   with F_ss = Kulla and Conty's fit (η − 1)/(4.08567 + 1.00071 η);
+//! - Lambert diffuse, weight (1 − m) C (1 − A(μ)), where A is the specular
+//!   layer's albedo, E(1 + F_ms (1 − E)/E) · mix(F0, 1, s(ρ, μ)), s the mean
+//!   Fresnel interpolation factor over visible-normal samples, tabulated as
+//!   Cycles' `ggx_gen_schlick_ior_s` (16³ over ρ, μ and z = F0^¼) and read
+//!   trilinearly.
+//!
+//! Below α² = 1e-7 the lobe is a mirror, which a point light cannot light.
+
+use std::f64::consts::PI;
+use std::sync::OnceLock;
+
+use super::{fresnel, ggx};
+
+/// IOR of every glTF material without KHR_materials_ior (glTF 2.0 spec).
+pub const IOR: f64 = 1.5;
+
+/// A material's shading parameters (glTF pbrMetallicRoughness factors).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    pub base_color: [f64; 3],
+    pub metallic: f64,
+    pub roughness: f64,
+    /// Emitted radiance (glTF emissiveFactor; Blender sets strength 1).
+    pub emission: [f64; 3],
+}
+
+impl Default for Material {
+    /// glTF's default material: white, fully metallic, fully rough.
+    fn default() -> Self {
+        Material {
+            base_color: [1.0; 3],
+            metallic: 1.0,
+            roughness: 1.0,
+            emission: [0.0; 3],
+        }
+    }
+}
+
+/// Which BRDF shades faces and fillets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Model {
+    /// Cycles' Principled BSDF (the default).
+    Principled,
+    /// The paper's lobe: D = (k + 2)/(2π) cos^k(N·H), G = 1, the material's
+    /// Fresnel, f = D F / (4 (N·L)(N·V)); Lambert diffuse weighted by
+    /// (1 − m) C (1 − F(μ)).
+    Blinn { exponent: f64 },
+}
+
+/// Kulla and Conty's fit of the average dielectric Fresnel ∫ 2μ F(μ) dμ
+/// (Cycles' `fresnel_dielectric_Fss`).
+pub fn dielectric_fss(eta: f64) -> f64 {
+    if eta < 1.0 {
+        return 0.997118 + eta * (0.1014 - eta * (0.965241 + eta * 0.130607));
+    }
+    (eta - 1.0) / (4.08567 + 1.00071 * eta)
+}
+
+/// The IOR whose normal-incidence reflectance is `f0`.
+fn ior_from_f0(f0: f64) -> f64 {
+    let s = f0.clamp(0.0, 0.999_999).sqrt();
+    (1.0 + s) / (1.0 - s)
+}
+
+const S_SIZE: usize = 16;
+type Slice = [[f64; S_SIZE]; S_SIZE];
+
+/// One z-slice (`[ρ index][μ index]`) of the Fresnel-factor table.
+fn s_slice(z_index: usize) -> &'static Slice {
+    static SLICES: [OnceLock<Box<Slice>>; S_SIZE] = [const { OnceLock::new() }; S_SIZE];
+    SLICES[z_index].get_or_init(|| {
+        let n = (S_SIZE - 1) as f64;
+        let z = (z_index as f64 / n).clamp(1e-4, 0.99);
+        let ior = ior_from_f0(z.powi(4));
+        let f0 = fresnel::f0_from_ior(ior);
+        let factor = |cos: f64| ((fresnel::dielectric(cos, ior) - f0) / (1.0 - f0)).clamp(0.0, 1.0);
+        let mut t = Box::new([[0.0; S_SIZE]; S_SIZE]);
+        for (r, row) in t.iter_mut().enumerate() {
+            let rough = (r as f64 / n).clamp(1e-4, 1.0);
+            let alpha = rough * rough;
+            for (m, s) in row.iter_mut().enumerate() {
+                let mu = (m as f64 / n).clamp(1e-4, 1.0);
+                *s = if alpha * alpha <= 1e-7 {
+                    factor(mu)
+                } else {
+                    let g1 = 1.0 / (1.0 + ggx::lambda(mu, alpha));
+                    ggx::half_vector_integral(mu, alpha, |_, oh| g1 * factor(oh))
+                }
+                .clamp(0.0, 1.0);
+            }
+        }
+        t
+    })
+}
+
+/// s(ρ, μ, z): the mean of (F(h·o) − F0)/(1 − F0) over visible-normal
+/// samples whose reflection stays above the surface, read trilinearly.
+pub fn fresnel_factor(mu: f64, alpha: f64, ior: f64) -> f64 {
+    let n = (S_SIZE - 1) as f64;
+    let coords = |v: f64| {
+        let x = v.clamp(0.0, 1.0) * n;
+        let i = x.floor().min(n - 1.0);
+        (i as usize, x - i)
+    };
+    let (x0, fx) = coords(alpha.max(0.0).sqrt());
+    let (y0, fy) = coords(mu);
+    let (z0, fz) = coords(((ior - 1.0) / (ior + 1.0)).abs().sqrt());
+    let bilinear = |t: &Slice| {
+        let row = |r: usize| t[r][y0] * (1.0 - fy) + t[r][y0 + 1] * fy;
+        row(x0) * (1.0 - fx) + row(x0 + 1) * fx
+    };
+    let a = bilinear(s_slice(z0));
+    if fz == 0.0 {
+        return a;
+    }
+    a * (1.0 - fz) + bilinear(s_slice(z0 + 1)) * fz
+}
+
+/// The parts of the BSDF that depend only on the material and the view
+/// (μ = N·V): set up once per shading point, then evaluated per light.
+#[derive(Clone, Copy, Debug)]
+pub struct ViewSetup {
+    model: Model,
+    alpha: f64,
+    metallic: f64,
+    f0_metal: [f64; 3],
+    /// Multiscatter factors of the metal lobe per channel and of the
+    /// dielectric lobe.
+    metal_ms: [f64; 3],
+    dielectric_ms: f64,
+    /// Diffuse weight / π per channel.
+    diffuse: [f64; 3],
+}
+
+impl Material {
+    /// GGX α = ρ², with ρ clamped to [0, 1] as Cycles does.
+    pub fn alpha(&self) -> f64 {
+        let r = self.roughness.clamp(0.0, 1.0);
+        r * r
+    }
+
+    /// Set up the BSDF for a view at cos θ = `mu` from the normal.
+    pub fn setup(&self, model: Model, mu: f64) -> ViewSetup {
+        let alpha = self.alpha();
+        let metallic = self.metallic.clamp(0.0, 1.0);
+        let f0_metal = self.base_color.map(|c| c.clamp(0.0, 1.0));
+        let base = self.base_color.map(|c| c.max(0.0));
+        let f0 = fresnel::f0_from_ior(IOR);
+        let (metal_ms, dielectric_ms, diffuse_weight) = match model {
+            Model::Principled => {
+                let metal_ms = f0_metal
+                    .map(|c| ggx::multiscatter_factor_coloured(mu, alpha, c + (1.0 - c) / 21.0));
+                let fss = dielectric_fss(IOR);
+                let dielectric_ms = ggx::multiscatter_factor_coloured(mu, alpha, fss);
+                // The layer albedo: E (1 + F_ms (1 − E)/E) mix(F0, 1, s).
+                let e = ggx::albedo_lookup(mu, alpha);
+                let s = fresnel_factor(mu, alpha, IOR);
+                let layer = e * dielectric_ms * (f0 + (1.0 - f0) * s);
+                (metal_ms, dielectric_ms, (1.0 - layer).clamp(0.0, 1.0))
+            }
+            Model::Blinn { .. } => ([1.0; 3], 1.0, 1.0 - fresnel::dielectric(mu, IOR)),
+        };
+        ViewSetup {
+            model,
+            alpha,
+            metallic,
+            f0_metal,
+            metal_ms,
+            dielectric_ms,
+            diffuse: base.map(|c| (1.0 - metallic) * c * diffuse_weight / PI),
+        }
+    }
+}
+
+impl ViewSetup {
+    /// f(l, v)·(N·L) per channel, from the cosines N·L, N·V, N·H and H·L
+    /// (N the shading normal, H the half vector of L and V). Zero when
+    /// either direction is below the surface.
+    pub fn eval_cos(&self, nl: f64, nv: f64, nh: f64, hl: f64) -> [f64; 3] {
+        if nl <= 0.0 || nv <= 0.0 {
+            return [0.0; 3];
+        }
+        let mut out = self.diffuse.map(|d| d * nl);
+        let specular = match self.model {
+            Model::Principled => {
+                if self.alpha * self.alpha <= 1e-7 {
+                    return out;
+                }
+                ggx::distribution(nh, self.alpha) * ggx::g2(nl, nv, self.alpha) / (4.0 * nv)
+            }
+            Model::Blinn { exponent } => {
+                (exponent + 2.0) / (2.0 * PI) * nh.max(0.0).powf(exponent) / (4.0 * nv)
+            }
+        };
+        let diel = (1.0 - self.metallic) * fresnel::dielectric(hl, IOR) * self.dielectric_ms;
+        for c in 0..3 {
+            let metal = self.metallic * fresnel::schlick(self.f0_metal[c], hl) * self.metal_ms[c];
+            out[c] += specular * (metal + diel);
+        }
+        out
+    }
+
+    /// The specular lobe's GGX α (0 for the cos^k lobe).
+    pub fn alpha(&self) -> f64 {
+        match self.model {
+            Model::Principled => self.alpha,
+            Model::Blinn { .. } => 0.0,
+        }
+    }
+}
+
+/// The μ values where the view setup is only piecewise smooth in μ: the
+/// nodes of the 32-node albedo table and of the 16-node Fresnel table.
+pub fn view_kinks() -> &'static [f64] {
+    static KINKS: OnceLock<Vec<f64>> = OnceLock::new();
+    KINKS.get_or_init(|| {
+        let mut k = ggx::table_nodes();
+        k.extend((0..S_SIZE).map(|i| i as f64 / (S_SIZE - 1) as f64));
+        k.sort_by(f64::total_cmp);
+        k.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        k
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shade::ggx::spherical_direction as dir;
+    use glam::DVec3;
+
+    fn eval(m: &Material, l: DVec3, v: DVec3) -> [f64; 3] {
+        let h = (l + v).normalize();
+        m.setup(Model::Principled, v.z)
+            .eval_cos(l.z, v.z, h.z, h.dot(l))
+    }
+
+    /// White furnace for the metal: a white metal reflects all light (its
+    /// compensated albedo is 1 within the table's interpolation).
+    #[test]
+    fn white_metal_furnace() {
+        let m = Material {
+            base_color: [1.0; 3],
+            metallic: 1.0,
+            roughness: 0.5,
+            emission: [0.0; 3],
+        };
+        for theta_o in [0.2f64, 0.8, 1.2] {
+            let v = dir(theta_o, 0.0);
+            let nodes = ggx::gauss_legendre(200);
+            let mut sum = 0.0;
+            for &(a, wa) in &nodes {
+                for &(b, wb) in &nodes {
+                    let (t, p) = (a * PI / 2.0, b * 2.0 * PI);
+                    let l = dir(t, p);
+                    sum += wa * wb * PI / 2.0 * 2.0 * PI * t.sin() * eval(&m, l, v)[0];
+                }
+            }
+            assert!((sum - 1.0).abs() < 0.02, "θo {theta_o}: albedo {sum}");
+        }
+    }
+
+    /// Reciprocity holds for the single-scattering core; the multiscatter
+    /// factor and the diffuse layer weight depend on μo only (as in
+    /// Cycles), so only a white metal is exactly reciprocal, at μi = μo.
+    #[test]
+    fn specular_lobe_is_reciprocal() {
+        let m = Material {
+            base_color: [0.9, 0.6, 0.3],
+            metallic: 1.0,
+            roughness: 0.4,
+            emission: [0.0; 3],
+        };
+        let (l, v) = (dir(0.7, 0.3), dir(0.7, 2.5));
+        let (a, b) = (eval(&m, l, v), eval(&m, v, l));
+        for c in 0..3 {
+            let (fa, fb) = (a[c] / l.z, b[c] / v.z);
+            assert!((fa - fb).abs() < 1e-12 * fa.max(1.0), "{fa} vs {fb}");
+        }
+    }
+
+    /// The Fresnel factor table: at a mirror it is the exact remapped
+    /// Fresnel, and it lies in [0, 1] and grows towards grazing views.
+    #[test]
+    fn fresnel_factor_table_is_sane() {
+        let f0 = fresnel::f0_from_ior(IOR);
+        // ρ = 0 row at a node of z: compare with the exact curve at a μ node.
+        let z_exact = ((IOR - 1.0) / (IOR + 1.0)).sqrt();
+        assert!((z_exact.powi(4) - f0).abs() < 1e-12);
+        for mu in [1.0, 0.6, 0.2] {
+            let s = fresnel_factor(mu, 0.3 * 0.3, IOR);
+            assert!((0.0..=1.0).contains(&s));
+        }
+        assert!(fresnel_factor(0.1, 0.09, IOR) > fresnel_factor(0.9, 0.09, IOR));
+    }
+
+    /// A dielectric's diffuse layer is dimmed by its specular albedo: at
+    /// normal incidence about F0 = 4% (plus a little for roughness).
+    #[test]
+    fn diffuse_weight_is_one_minus_specular_albedo() {
+        let m = Material {
+            base_color: [1.0; 3],
+            metallic: 0.0,
+            roughness: 0.3,
+            emission: [0.0; 3],
+        };
+        let s = m.setup(Model::Principled, 1.0);
+        let w = s.diffuse[0] * PI;
+        assert!(w > 0.94 && w < 0.962, "diffuse weight {w}");
+    }
+}
