@@ -39,7 +39,7 @@ use crate::render::scene::{Scene, WorldEdge};
 use crate::shade::principled::Model;
 
 /// Widest slice on screen, in pixels.
-const SLICE_PX: f64 = 0.25;
+const SLICE_PX: f64 = 0.05;
 /// Longest step along a line, in pixels.
 const STEP_PX: f64 = 0.5;
 /// Edges meeting at a vertex within this angle of a straight line continue
@@ -48,7 +48,12 @@ const COLLINEAR_COS: f64 = 0.94;
 
 /// The edge pass's outputs.
 pub struct EdgeBuffers {
+    /// The fillets' specular reflection: the edge layer.
     pub radiance: Vec<[f32; 3]>,
+    /// The fillets' diffuse reflection, which only the composite shows
+    /// (it is about what the faces beside them send; the Cycles edge
+    /// reference renders the specular lobe alone).
+    pub diffuse: Vec<[f32; 3]>,
     /// The fillets' own pixel coverage.
     pub coverage: Vec<f32>,
     /// The id of the edge covering most of each pixel (0 for none).
@@ -61,7 +66,9 @@ pub struct EdgeBuffers {
 #[derive(Clone, Copy)]
 struct Splat {
     pixel: u32,
+    /// Specular flux.
     rgb: [f32; 3],
+    diffuse: [f32; 3],
     area: f32,
 }
 
@@ -319,45 +326,63 @@ fn draw_edge(
             }
             lit.push(inc);
         }
-        // Per slice: the line piece, its visibility, flux and coverage.
-        let mut flux = vec![[0.0f64; 3]; slices];
+        // Per slice: specular and diffuse flux, and where in the slice the
+        // highlight sits (its flux-weighted mean angle).
+        let mut specular = vec![[0.0f64; 3]; slices];
+        let mut diffuse = vec![[0.0f64; 3]; slices];
+        let mut moment = vec![(0.0f64, 0.0f64); slices];
         for inc in &lit {
             let q = slice_responses(e.u, e.w, &bounds, inc.to_light, view, material, model);
+            let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
             for (s, qs) in q.iter().enumerate() {
                 for c in 0..3 {
-                    flux[s][c] += inc.irradiance[c] * qs[c];
+                    specular[s][c] += inc.irradiance[c] * qs.specular[c];
+                    diffuse[s][c] += inc.irradiance[c] * qs.diffuse[c];
                 }
+                moment[s].0 += grey * qs.moment;
+                moment[s].1 += grey * (qs.specular[0] + qs.specular[1] + qs.specular[2]);
             }
         }
+        let scale = e.radius * k_factor;
         for s in 0..slices {
-            let phi = 0.5 * (bounds[s] + bounds[s + 1]);
-            let centre = point(phi, t);
-            let Some((sx, sy, depth)) = cam.project(centre) else {
+            let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
+            let Some((sx, sy, depth)) = cam.project(point(centre_phi, t)) else {
                 continue;
             };
             if !visible(scene, faces, e, sx, sy, depth) {
                 continue;
             }
-            let (Some(a), Some(b)) = (
-                cam.project(point(phi, t - 0.5 * dt)),
-                cam.project(point(phi, t + 0.5 * dt)),
-            ) else {
-                continue;
-            };
-            let scale = e.radius * k_factor;
             let area = scale * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], view);
-            let rgb = flux[s].map(|f| f * scale);
-            if area <= 0.0 && rgb.iter().all(|&v| v <= 0.0) {
-                continue;
-            }
-            pieces.clear();
-            clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
-            for &(pixel, l) in &pieces {
-                out.push(Splat {
-                    pixel,
-                    rgb: rgb.map(|v| (v * l) as f32),
-                    area: (area * l) as f32,
-                });
+            let spec = specular[s].map(|f| f * scale);
+            let diff = diffuse[s].map(|f| f * scale);
+            let highlight_phi = if moment[s].1 > 0.0 {
+                (moment[s].0 / moment[s].1).clamp(bounds[s], bounds[s + 1])
+            } else {
+                centre_phi
+            };
+            for (phi, spec, diff, area) in [
+                (highlight_phi, spec, [0.0; 3], 0.0),
+                (centre_phi, [0.0; 3], diff, area),
+            ] {
+                if area <= 0.0 && spec.iter().chain(&diff).all(|&v| v <= 0.0) {
+                    continue;
+                }
+                let (Some(a), Some(b)) = (
+                    cam.project(point(phi, t - 0.5 * dt)),
+                    cam.project(point(phi, t + 0.5 * dt)),
+                ) else {
+                    continue;
+                };
+                pieces.clear();
+                clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
+                for &(pixel, l) in &pieces {
+                    out.push(Splat {
+                        pixel,
+                        rgb: spec.map(|v| (v * l) as f32),
+                        diffuse: diff.map(|v| (v * l) as f32),
+                        area: (area * l) as f32,
+                    });
+                }
             }
         }
     }
@@ -387,6 +412,7 @@ pub fn render_edges(
         .collect();
     // Accumulate in edge order: the same sums whatever the thread count.
     let mut radiance = vec![[0.0f64; 3]; w * h];
+    let mut diffuse = vec![[0.0f64; 3]; w * h];
     let mut coverage = vec![0.0f64; w * h];
     let mut best = vec![(0.0f32, 0u32); w * h];
     let mut drawn = 0;
@@ -399,6 +425,7 @@ pub fn render_edges(
             let p = s.pixel as usize;
             for c in 0..3 {
                 radiance[p][c] += s.rgb[c] as f64;
+                diffuse[p][c] += s.diffuse[c] as f64;
             }
             coverage[p] += s.area as f64;
             *own.entry(s.pixel).or_default() += s.area;
@@ -413,6 +440,7 @@ pub fn render_edges(
     }
     EdgeBuffers {
         radiance: radiance.iter().map(|p| p.map(|v| v as f32)).collect(),
+        diffuse: diffuse.iter().map(|p| p.map(|v| v as f32)).collect(),
         coverage: coverage.iter().map(|&a| a.min(1.0) as f32).collect(),
         edge_id: best.iter().map(|&(_, id)| id).collect(),
         drawn,

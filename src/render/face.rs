@@ -5,7 +5,8 @@
 //!   square, each jittered by a fixed hash of (pixel, sample), so the mean
 //!   over them estimates the box filter of width 1 (Cycles' BOX filter).
 //! - Pixels whose samples disagree (a geometry edge, or a shadow boundary
-//!   of any light) are rasterised and shaded again at m × m samples.
+//!   of any light), or that a triangle overlaps without winning a sample,
+//!   are rasterised and shaded again at m × m samples.
 //! - Depth is compared as an affine function of screen position (1/z in
 //!   perspective, z in orthographic), ties broken by the lower triangle id.
 //! - Shading: the exact hit of the sample's ray with the winning triangle,
@@ -116,10 +117,30 @@ struct ScreenTri {
     key: [f64; 3],
     inv_area: f64,
     id: u32,
+    /// Faces the camera (so a miss of it is worth refining).
+    front: bool,
     bbox: [i64; 4],
 }
 
 impl ScreenTri {
+    /// Whether the triangle overlaps the unit pixel square at (px, py):
+    /// the bounding boxes overlap and, for each edge, the square's corner
+    /// furthest inside is inside (the separating-axis test of a triangle
+    /// and a box).
+    fn overlaps_pixel(&self, px: f64, py: f64) -> bool {
+        let [a, b, c] = self.xy;
+        for (p, q) in [(b, c), (c, a), (a, b)] {
+            // e(x, y) = (q − p) × ((x, y) − p) is largest at this corner.
+            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+            let x = if dy < 0.0 { px + 1.0 } else { px };
+            let y = if dx > 0.0 { py + 1.0 } else { py };
+            if dx * (y - p[1]) - dy * (x - p[0]) < 0.0 {
+                return false;
+            }
+        }
+        true
+    }
+
     /// The depth key at (x, y) if the point is inside.
     #[inline]
     fn test(&self, x: f64, y: f64) -> Option<f64> {
@@ -156,6 +177,11 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
         .map(|p| cam.to_camera(p.as_dvec3()))
         .collect();
     let build = |id: u32, c: [DVec3; 3], out: &mut Vec<ScreenTri>| {
+        let corner = scene.positions[scene.triangles[id as usize][0] as usize].as_dvec3();
+        let front = scene.face_normals[id as usize]
+            .as_dvec3()
+            .dot(cam.view_direction(corner))
+            > 0.0;
         let mut xy = [[0.0; 2]; 3];
         let mut k = [0.0; 3];
         for i in 0..3 {
@@ -189,6 +215,7 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
             key: k,
             inv_area: 1.0 / area.abs(),
             id,
+            front,
             bbox: [
                 x0.floor().max(0.0) as i64,
                 y0.floor().max(0.0) as i64,
@@ -322,20 +349,26 @@ fn shade(scene: &Scene, bvh: &Bvh, model: Model, tri: u32, x: f64, y: f64) -> Sh
 }
 
 /// Rasterise `tris` (indices into `screen`) at the n × n samples of pixel
-/// (px, py): the visible triangle and depth key of each sample.
+/// (px, py): the visible triangle and depth key of each sample, and
+/// whether some triangle overlaps the pixel without winning any sample
+/// (a sliver the samples missed, or one hidden at every sample).
 fn raster_pixel(
     screen: &[ScreenTri],
     tris: &[u32],
     px: usize,
     py: usize,
     n: usize,
-) -> Vec<(u32, f64)> {
+) -> (Vec<(u32, f64)>, bool) {
     let mut out = vec![(u32::MAX, f64::NEG_INFINITY); n * n];
     let (pxi, pyi) = (px as i64, py as i64);
+    let mut overlapping: Vec<u32> = Vec::new();
     for &t in tris {
         let st = &screen[t as usize];
         if pxi < st.bbox[0] || pxi > st.bbox[2] || pyi < st.bbox[1] || pyi > st.bbox[3] {
             continue;
+        }
+        if st.front && st.overlaps_pixel(px as f64, py as f64) {
+            overlapping.push(st.id);
         }
         for (k, slot) in out.iter_mut().enumerate() {
             let (x, y) = sample_position(px, py, k, n);
@@ -346,7 +379,8 @@ fn raster_pixel(
             }
         }
     }
-    out
+    let missed = overlapping.iter().any(|id| !out.iter().any(|s| s.0 == *id));
+    (out, missed)
 }
 
 struct TileResult {
@@ -416,7 +450,7 @@ pub fn render_faces(
             for py in y0..y0 + h {
                 for px in x0..x0 + w {
                     let local = (py - y0) * w + (px - x0);
-                    let base = raster_pixel(&screen, bin, px, py, n0);
+                    let (base, missed) = raster_pixel(&screen, bin, px, py, n0);
                     for (k, &(id, key)) in base.iter().enumerate() {
                         r.sample_tri[local * n0 * n0 + k] = id;
                         if id != u32::MAX {
@@ -424,10 +458,10 @@ pub fn render_faces(
                                 depth_of_key(projection, key) as f32;
                         }
                     }
-                    if base.iter().all(|s| s.0 == u32::MAX) {
+                    let mixed = missed || base.iter().any(|s| s.0 != base[0].0);
+                    if !mixed && base[0].0 == u32::MAX {
                         continue;
                     }
-                    let mixed = base.iter().any(|s| s.0 != base[0].0);
                     let shade_set = |samples: &[(u32, f64)], n: usize| {
                         samples
                             .iter()
@@ -445,7 +479,7 @@ pub fn render_faces(
                     let lit: Vec<u64> = shaded.iter().flatten().map(|s| s.0.lit).collect();
                     let shadow_mixed = lit.iter().any(|&m| m != lit[0]);
                     if (mixed || shadow_mixed) && n1 > n0 {
-                        let fine = raster_pixel(&screen, bin, px, py, n1);
+                        let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
                         shaded = shade_set(&fine, n1);
                         n = n1;
                         r.refined += 1;

@@ -3,7 +3,8 @@
 //! Stages: [`scene`] builds the world-space scene (camera, lights,
 //! materials, annotated edges) → [`bvh`] for shadow rays → [`face`], the
 //! rasterised, supersampled face pass → [`crate::edge_pass`], the fillets
-//! as a luminous wireframe → the composite `edge + face × (1 − edge.A)` →
+//! as a luminous wireframe → the composite `edge + face × (1 − edge.A)`
+//! (plus the fillets' diffuse light, which the edge layer leaves out) →
 //! [`output`]: a multi-layer EXR and PNG previews.
 
 pub mod bvh;
@@ -207,7 +208,8 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     for i in 0..n {
         let a = edge.coverage[i];
         for c in 0..3 {
-            composite[i][c] = edge.radiance[i][c] + face.radiance[i][c] * (1.0 - a);
+            composite[i][c] =
+                edge.radiance[i][c] + edge.diffuse[i][c] + face.radiance[i][c] * (1.0 - a);
         }
         composite_alpha[i] = face.coverage[i].max(a);
     }

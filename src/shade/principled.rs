@@ -189,14 +189,20 @@ impl ViewSetup {
     /// (N the shading normal, H the half vector of L and V). Zero when
     /// either direction is below the surface.
     pub fn eval_cos(&self, nl: f64, nv: f64, nh: f64, hl: f64) -> [f64; 3] {
+        let (d, s) = self.eval_cos_split(nl, nv, nh, hl);
+        [d[0] + s[0], d[1] + s[1], d[2] + s[2]]
+    }
+
+    /// [`Self::eval_cos`] as its (diffuse, specular) parts.
+    pub fn eval_cos_split(&self, nl: f64, nv: f64, nh: f64, hl: f64) -> ([f64; 3], [f64; 3]) {
         if nl <= 0.0 || nv <= 0.0 {
-            return [0.0; 3];
+            return ([0.0; 3], [0.0; 3]);
         }
-        let mut out = self.diffuse.map(|d| d * nl);
-        let specular = match self.model {
+        let diffuse = self.diffuse.map(|d| d * nl);
+        let lobe = match self.model {
             Model::Principled => {
                 if self.alpha * self.alpha <= 1e-7 {
-                    return out;
+                    return (diffuse, [0.0; 3]);
                 }
                 ggx::distribution(nh, self.alpha) * ggx::g2(nl, nv, self.alpha) / (4.0 * nv)
             }
@@ -205,11 +211,12 @@ impl ViewSetup {
             }
         };
         let diel = (1.0 - self.metallic) * fresnel::dielectric(hl, IOR) * self.dielectric_ms;
+        let mut specular = [0.0; 3];
         for c in 0..3 {
             let metal = self.metallic * fresnel::schlick(self.f0_metal[c], hl) * self.metal_ms[c];
-            out[c] += specular * (metal + diel);
+            specular[c] = lobe * (metal + diel);
         }
-        out
+        (diffuse, specular)
     }
 
     /// The specular lobe's GGX α (0 for the cos^k lobe).
