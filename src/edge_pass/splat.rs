@@ -56,6 +56,11 @@ pub struct EdgeBuffers {
     pub diffuse: Vec<[f32; 3]>,
     /// The fillets' own pixel coverage.
     pub coverage: Vec<f32>,
+    /// The coverage of the face strips the fillets replace (r tan(θ/2)
+    /// wide on each face): what the composite takes out of the face
+    /// layer. Equal to `coverage` except along silhouettes, where the
+    /// visible arc is narrower than the strip of the face still in view.
+    pub cut: Vec<f32>,
     /// The id of the edge covering most of each pixel (0 for none).
     pub edge_id: Vec<u32>,
     /// Edges drawn (some part in view).
@@ -70,6 +75,8 @@ struct Splat {
     rgb: [f32; 3],
     diffuse: [f32; 3],
     area: f32,
+    /// Coverage of the face strips the fillet replaces.
+    cut: f32,
 }
 
 /// Trims [at P0, at P1] of every edge.
@@ -381,6 +388,44 @@ fn draw_edge(
                         rgb: spec.map(|v| (v * l) as f32),
                         diffuse: diff.map(|v| (v * l) as f32),
                         area: (area * l) as f32,
+                        cut: 0.0,
+                    });
+                }
+            }
+        }
+        // The face strips the fillet replaces, seen from their front.
+        let strip = e.radius * half.tan();
+        let nb = normal(phi1);
+        let into_a = sign * -(e.w);
+        let into_b = sign * -((e.u - e.u.dot(nb) * nb).normalize_or_zero());
+        for (face_normal, into) in [(e.u, into_a), (nb, into_b)] {
+            if face_normal.dot(view) <= 0.0 {
+                continue;
+            }
+            let jd = cam.project_vector(c_mid, into);
+            let width_px = (n_s[0] * jd[0] + n_s[1] * jd[1]).abs() * strip;
+            let parts = ((width_px / SLICE_PX).ceil() as usize).clamp(1, 256);
+            for k in 0..parts {
+                let along = strip * (k as f64 + 0.5) / parts as f64;
+                let at = |tt: f64| e.p0 + axis * tt + into * along;
+                let Some((sx, sy, depth)) = cam.project(at(t)) else {
+                    continue;
+                };
+                if !visible(scene, faces, e, sx, sy, depth) {
+                    continue;
+                }
+                let (Some(a), Some(b)) = (cam.project(at(t - 0.5 * dt)), cam.project(at(t + 0.5 * dt))) else {
+                    continue;
+                };
+                pieces.clear();
+                clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
+                for &(pixel, l) in &pieces {
+                    out.push(Splat {
+                        pixel,
+                        rgb: [0.0; 3],
+                        diffuse: [0.0; 3],
+                        area: 0.0,
+                        cut: (width_px / parts as f64 * l) as f32,
                     });
                 }
             }
@@ -414,6 +459,7 @@ pub fn render_edges(
     let mut radiance = vec![[0.0f64; 3]; w * h];
     let mut diffuse = vec![[0.0f64; 3]; w * h];
     let mut coverage = vec![0.0f64; w * h];
+    let mut cut = vec![0.0f64; w * h];
     let mut best = vec![(0.0f32, 0u32); w * h];
     let mut drawn = 0;
     for (e, splats) in scene.edges.iter().zip(&per_edge) {
@@ -428,6 +474,7 @@ pub fn render_edges(
                 diffuse[p][c] += s.diffuse[c] as f64;
             }
             coverage[p] += s.area as f64;
+            cut[p] += s.cut as f64;
             *own.entry(s.pixel).or_default() += s.area;
         }
         let mut own: Vec<(u32, f32)> = own.into_iter().collect();
@@ -442,6 +489,7 @@ pub fn render_edges(
         radiance: radiance.iter().map(|p| p.map(|v| v as f32)).collect(),
         diffuse: diffuse.iter().map(|p| p.map(|v| v as f32)).collect(),
         coverage: coverage.iter().map(|&a| a.min(1.0) as f32).collect(),
+        cut: cut.iter().map(|&a| a.min(1.0) as f32).collect(),
         edge_id: best.iter().map(|&(_, id)| id).collect(),
         drawn,
     }

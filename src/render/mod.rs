@@ -206,12 +206,12 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     let mut composite = vec![[0.0f32; 3]; n];
     let mut composite_alpha = vec![0.0f32; n];
     for i in 0..n {
-        let a = edge.coverage[i];
+        let cut = edge.cut[i];
         for c in 0..3 {
             composite[i][c] =
-                edge.radiance[i][c] + edge.diffuse[i][c] + face.radiance[i][c] * (1.0 - a);
+                edge.radiance[i][c] + edge.diffuse[i][c] + face.radiance[i][c] * (1.0 - cut);
         }
-        composite_alpha[i] = face.coverage[i].max(a);
+        composite_alpha[i] = (face.coverage[i] * (1.0 - cut) + edge.coverage[i]).min(1.0);
     }
     let summary = Summary {
         seconds: start.elapsed().as_secs_f64(),
