@@ -180,3 +180,87 @@ print("checked", checked)
         outputs.len()
     );
 }
+
+/// Our EXR reads correctly in OpenEXR's own library (the `OpenEXR` Python
+/// package): every layer's channels, at the right size, with the same
+/// values; and Blender opens it as a multilayer image whose passes are our
+/// layers.
+#[test]
+fn rendered_exr_reads_in_openexr_and_blender() {
+    let Some(python) = bpy_python() else {
+        return skip_or_fail("Python with OpenEXR and bpy (EDGEFLUX_BPY_PYTHON)");
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cube.exr");
+    let (w, h) = (64, 48);
+    run_ok(&[
+        &"render",
+        &fixture("comparison/cube_four_lights.glb"),
+        &"-o",
+        &out,
+        &"--width",
+        &w.to_string(),
+        &"--height",
+        &h.to_string(),
+        &"-q",
+    ]);
+    let o = Command::new(&python)
+        .arg(root().join("tests/tools/check_exr.py"))
+        .arg(&out)
+        .arg(w.to_string())
+        .arg(h.to_string())
+        .output()
+        .expect("run python");
+    assert!(o.status.success(), "check_exr.py failed:\n{}", show(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("EDGEFLUX-JSON "))
+        .unwrap_or_else(|| panic!("no result line:\n{}", show(&o)));
+    let v: Value = serde_json::from_str(line).unwrap();
+    assert_eq!(v["size_ok"], true, "{v}");
+    for layer in [
+        "face",
+        "edge",
+        "composite",
+        "depth.Z",
+        "normal.X",
+        "faceid",
+        "edgeid",
+    ] {
+        assert!(
+            v["channels"].get(layer).is_some(),
+            "OpenEXR misses {layer}: {v}"
+        );
+    }
+    assert_eq!(v["channels"]["edge"]["shape"][2], 4, "edge has RGBA: {v}");
+    assert_eq!(
+        v["channels"]["composite"]["shape"][2], 4,
+        "composite has RGBA: {v}"
+    );
+    assert_eq!(v["channels"]["face"]["dtype"], "float32");
+    // The same composite total as our own reader sees.
+    let ours = edgeflux::compare::read_channels(&out).unwrap();
+    let total: f64 = ["composite.R", "composite.G", "composite.B"]
+        .iter()
+        .map(|c| ours.by_name[*c].iter().map(|&x| x as f64).sum::<f64>())
+        .sum();
+    let theirs = v["composite_sum"].as_f64().unwrap();
+    assert!(
+        (total - theirs).abs() <= 1e-6 * total.abs(),
+        "{total} vs {theirs}"
+    );
+    assert_eq!(v["blender"]["type"], "MULTILAYER", "{v}");
+    let passes: Vec<&str> = v["blender"]["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    for layer in ["face", "edge", "composite"] {
+        assert!(
+            passes.contains(&layer),
+            "Blender's passes {passes:?} lack {layer}"
+        );
+    }
+}

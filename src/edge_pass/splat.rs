@@ -414,7 +414,9 @@ fn draw_edge(
                 if !visible(scene, faces, e, sx, sy, depth) {
                     continue;
                 }
-                let (Some(a), Some(b)) = (cam.project(at(t - 0.5 * dt)), cam.project(at(t + 0.5 * dt))) else {
+                let (Some(a), Some(b)) =
+                    (cam.project(at(t - 0.5 * dt)), cam.project(at(t + 0.5 * dt)))
+                else {
                     continue;
                 };
                 pieces.clear();
