@@ -203,6 +203,32 @@ fn visible(
     false
 }
 
+/// K = |n_s·J m| / |T × V| at world point `x` for edge direction `t_dir`
+/// and view direction `v` (m = T × V / |T × V|, n_s the unit screen
+/// normal of the projected edge): the projected width of a fillet strip
+/// r dφ is r K (N·V) dφ. `None` where the edge points at the viewer.
+fn projection_factor(
+    cam: &crate::render::scene::Camera,
+    x: DVec3,
+    t_dir: DVec3,
+    v: DVec3,
+) -> Option<f64> {
+    let txv = t_dir.cross(v);
+    let txv_len = txv.length();
+    if txv_len < 1e-9 {
+        return None;
+    }
+    let c = cam.to_camera(x);
+    let jt = cam.project_vector(c, t_dir);
+    let jt_len = (jt[0] * jt[0] + jt[1] * jt[1]).sqrt();
+    if jt_len <= 0.0 {
+        return None;
+    }
+    let n_s = [-jt[1] / jt_len, jt[0] / jt_len];
+    let jm = cam.project_vector(c, txv / txv_len);
+    Some((n_s[0] * jm[0] + n_s[1] * jm[1]).abs() / txv_len)
+}
+
 fn face_b_normal(e: &WorldEdge) -> DVec3 {
     let th = e.phi[1] - e.phi[0];
     th.cos() * e.u + th.sin() * e.w
@@ -299,8 +325,6 @@ fn draw_edge(
             continue;
         }
         let n_s = [-jt[1] / jt_len, jt[0] / jt_len];
-        let jm = cam.project_vector(c_mid, txv / txv_len);
-        let k_factor = (n_s[0] * jm[0] + n_s[1] * jm[1]).abs() / txv_len;
         // Per light: incident light and its visibility from the fillet.
         let mut lit = Vec::with_capacity(scene.lights.len());
         let sweep = super::integral::Sweep {
@@ -331,26 +355,46 @@ fn draw_edge(
             if bvh.occluded(origin, inc.to_light, reach, &e.faces) {
                 continue;
             }
-            lit.push(inc);
+            lit.push(light);
         }
-        // Per slice: specular and diffuse flux, and where in the slice the
-        // highlight sits (its flux-weighted mean angle).
+        // Per slice, with the light and view directions at the slice's own
+        // point (near a rim light L ≈ −V the half vector turns fast, so a
+        // direction shared by the whole fillet misplaces the highlight):
+        // specular and diffuse flux per pixel of line length, and where in
+        // the slice the highlight sits (its flux-weighted mean angle).
         let mut specular = vec![[0.0f64; 3]; slices];
         let mut diffuse = vec![[0.0f64; 3]; slices];
         let mut moment = vec![(0.0f64, 0.0f64); slices];
-        for inc in &lit {
-            let q = slice_responses(e.u, e.w, &bounds, inc.to_light, view, material, model);
-            let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
-            for (s, qs) in q.iter().enumerate() {
+        let mut width = vec![0.0f64; slices];
+        for s in 0..slices {
+            let x = point(0.5 * (bounds[s] + bounds[s + 1]), t);
+            let v = cam.view_direction(x);
+            let Some(k) = projection_factor(cam, x, t_dir, v) else {
+                continue;
+            };
+            width[s] = e.radius * k * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], v);
+            for light in &lit {
+                let Some(inc) = light.incident(x) else {
+                    continue;
+                };
+                let q = slice_responses(
+                    e.u,
+                    e.w,
+                    &bounds[s..s + 2],
+                    inc.to_light,
+                    v,
+                    material,
+                    model,
+                )[0];
+                let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
                 for c in 0..3 {
-                    specular[s][c] += inc.irradiance[c] * qs.specular[c];
-                    diffuse[s][c] += inc.irradiance[c] * qs.diffuse[c];
+                    specular[s][c] += k * inc.irradiance[c] * q.specular[c];
+                    diffuse[s][c] += k * inc.irradiance[c] * q.diffuse[c];
                 }
-                moment[s].0 += grey * qs.moment;
-                moment[s].1 += grey * (qs.specular[0] + qs.specular[1] + qs.specular[2]);
+                moment[s].0 += grey * q.moment;
+                moment[s].1 += grey * (q.specular[0] + q.specular[1] + q.specular[2]);
             }
         }
-        let scale = e.radius * k_factor;
         for s in 0..slices {
             let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
             let Some((sx, sy, depth)) = cam.project(point(centre_phi, t)) else {
@@ -359,9 +403,9 @@ fn draw_edge(
             if !visible(scene, faces, e, sx, sy, depth) {
                 continue;
             }
-            let area = scale * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], view);
-            let spec = specular[s].map(|f| f * scale);
-            let diff = diffuse[s].map(|f| f * scale);
+            let area = width[s];
+            let spec = specular[s].map(|f| f * e.radius);
+            let diff = diffuse[s].map(|f| f * e.radius);
             let highlight_phi = if moment[s].1 > 0.0 {
                 (moment[s].0 / moment[s].1).clamp(bounds[s], bounds[s + 1])
             } else {
