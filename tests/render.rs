@@ -31,40 +31,16 @@ const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[
         "about ten pixels where a highlight 40× the image mean meets the silhouette",
     ),
     (
-        "cube_four_lights",
-        "edge",
-        "rel_rmse",
-        "the rim-lit silhouette edge: its highlight sits about 2 px further along the edge than Cycles'",
-    ),
-    (
-        "cube_four_lights",
-        "composite",
-        "rel_mae",
-        "the same rim-lit silhouette edge",
-    ),
-    (
-        "hex_prism",
-        "edge",
-        "rel_rmse",
-        "60° fillets: per-pixel profiles off by 10–20% (flux within 0.2%)",
-    ),
-    (
-        "hex_prism",
-        "edge",
-        "band",
-        "60° fillets: one edge's band flux 5.6% off",
-    ),
-    (
         "spot_dielectric",
         "edge",
         "rel_rmse",
-        "faint F0 = 0.04 highlights on a faceted shaft: per-pixel profiles off",
+        "faint F0 = 0.04 highlights on the faceted shaft: per-pixel profiles off",
     ),
     (
         "spot_dielectric",
         "edge",
         "band",
-        "faint F0 = 0.04 highlights on a faceted shaft: band flux 7–24% off",
+        "faint F0 = 0.04 highlights on the faceted shaft: band flux off",
     ),
 ];
 
@@ -365,4 +341,78 @@ fn nothing_in_view_is_a_warning() {
         frame.summary.warnings
     );
     let _ = CameraChoice::First;
+}
+
+/// The edge layer against a brute-force integral over the fillet surfaces
+/// ([`edgeflux::edge_pass::brute`]: every element shaded at its own
+/// position and splatted by its projected area), on convex boxes where
+/// every fillet point facing the viewer is visible and unshadowed. Pixels
+/// near projected corners are left out (the pass trims fillets there, the
+/// brute force does not). Tolerances: total flux 0.1% and per-pixel
+/// relative RMSE 1%; measured 2e-5 and 0.3–0.45%. The brute force's own
+/// discretisation (4000 × 400 elements per edge, each spread along the
+/// edge by exact length) changes neither figure when refined to 2000 ×
+/// 3000.
+#[test]
+fn edge_layer_matches_a_brute_force_surface_integral() {
+    use edgeflux::render::scene::build;
+    use edgeflux::shade::principled::Model;
+    for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
+        let file = fixture(&format!("comparison/{name}.glb"));
+        let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+        let options = RenderOptions {
+            width: w,
+            height: h,
+            quiet: true,
+            ..Default::default()
+        };
+        let frame = render(&loaded, &options).unwrap();
+        let stored = edgeflux::stored::read_stored(&loaded.document)
+            .unwrap()
+            .unwrap();
+        let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+        let truth =
+            edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 4000, 400);
+        let cam = &scene.camera;
+        let mut keep = vec![true; w * h];
+        for e in &scene.edges {
+            for p in [e.p0, e.p1] {
+                let (x, y, z) = cam.project(p).unwrap();
+                let reach = 2.0 + 2.0 * e.radius * cam.scale() / z;
+                for py in 0..h {
+                    for px in 0..w {
+                        let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
+                        if dx * dx + dy * dy <= reach * reach {
+                            keep[py * w + px] = false;
+                        }
+                    }
+                }
+            }
+        }
+        let ours: Vec<f64> = frame
+            .edge
+            .radiance
+            .iter()
+            .map(|p| (p[0] + p[1] + p[2]) as f64)
+            .collect();
+        let peak = truth.iter().cloned().fold(0.0, f64::max);
+        let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
+        for i in 0..w * h {
+            if !keep[i] {
+                continue;
+            }
+            so += ours[i];
+            st += truth[i];
+            if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
+                se += (ours[i] - truth[i]).powi(2);
+                n += 1;
+            }
+        }
+        let flux = so / st - 1.0;
+        let mean = st / n as f64;
+        let rmse = (se / n as f64).sqrt() / mean;
+        eprintln!("{name}: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
+        assert!(flux.abs() < 0.001, "{name}: flux {flux}");
+        assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
+    }
 }

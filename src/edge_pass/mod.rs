@@ -3,6 +3,7 @@
 //! quadrature and for the paper's cos^k lobe in closed form, so far).
 
 pub mod blinn;
+pub mod brute;
 pub mod integral;
 pub mod response;
 pub mod splat;

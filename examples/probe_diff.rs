@@ -1,0 +1,56 @@
+//! Largest per-pixel differences between the edge layer and the brute-force
+//! surface integral.   cargo run --release --example probe_diff -- SCENE.glb W H
+use edgeflux::render::scene::{build, CameraChoice};
+use edgeflux::render::{render, RenderOptions};
+use edgeflux::shade::principled::Model;
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let loaded = edgeflux::load(std::path::Path::new(&a[1]), &Default::default()).unwrap();
+    let (w, h): (usize, usize) = (a[2].parse().unwrap(), a[3].parse().unwrap());
+    let opts = RenderOptions {
+        width: w,
+        height: h,
+        quiet: true,
+        ..Default::default()
+    };
+    let frame = render(&loaded, &opts).unwrap();
+    let stored = edgeflux::stored::read_stored(&loaded.document)
+        .unwrap()
+        .unwrap();
+    let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    let truth = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 4000, 400);
+    let cam = &scene.camera;
+    let mut keep = vec![true; w * h];
+    for e in &scene.edges {
+        for p in [e.p0, e.p1] {
+            let (x, y, z) = cam.project(p).unwrap();
+            let reach = 2.0 + 2.0 * e.radius * cam.scale() / z;
+            for py in 0..h {
+                for px in 0..w {
+                    let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
+                    if dx * dx + dy * dy <= reach * reach {
+                        keep[py * w + px] = false;
+                    }
+                }
+            }
+        }
+    }
+    let mut d: Vec<(f64, usize)> = (0..w * h)
+        .filter(|&i| keep[i])
+        .map(|i| {
+            let p = frame.edge.radiance[i];
+            ((p[0] + p[1] + p[2]) as f64 - truth[i], i)
+        })
+        .collect();
+    d.sort_by(|x, y| y.0.abs().total_cmp(&x.0.abs()));
+    for &(v, i) in d.iter().take(25) {
+        let p = frame.edge.radiance[i];
+        println!(
+            "({}, {}) ours {:.3} truth {:.3} diff {v:+.3}",
+            i % w,
+            i / w,
+            p[0] + p[1] + p[2],
+            truth[i]
+        );
+    }
+}

@@ -1,0 +1,84 @@
+//! A brute-force edge layer, for tests: every fillet's surface sampled
+//! densely in (t, φ), each element shaded with the face pass's BSDF (its
+//! specular part) at its own position, and its radiance × projected area
+//! spread over the pixels its short stretch along the edge crosses (in
+//! proportion to length, so the result does not alias with the element
+//! size along the edge). No visibility, shadows or corner
+//! trims, so it is the truth only for what a test frames: fillets of a
+//! convex part away from its corners.
+
+use crate::render::scene::Scene;
+use crate::shade::principled::Model;
+
+/// Grey (R + G + B) specular flux per pixel, `nt × nphi` elements per edge.
+pub fn specular_image(scene: &Scene, model: Model, nt: usize, nphi: usize) -> Vec<f64> {
+    let cam = &scene.camera;
+    let (w, h) = (cam.width, cam.height);
+    let mut img = vec![0.0f64; w * h];
+    let mut pieces = Vec::new();
+    for e in &scene.edges {
+        let material = scene.materials[e.material as usize];
+        let (phi0, phi1) = (e.phi[0], e.phi[1]);
+        let half = 0.5 * (phi1 - phi0);
+        let normal = |p: f64| p.cos() * e.u + p.sin() * e.w;
+        let bis = normal(phi0 + half);
+        let sign = if e.concave { -1.0 } else { 1.0 };
+        let axis = e.p1 - e.p0;
+        let dt = 1.0 / nt as f64;
+        let dphi = (phi1 - phi0) / nphi as f64;
+        for i in 0..nt {
+            let t = (i as f64 + 0.5) * dt;
+            for j in 0..nphi {
+                let phi = phi0 + (j as f64 + 0.5) * dphi;
+                let n = normal(phi);
+                let x =
+                    e.p0 + axis * t - sign * bis * (e.radius / half.cos()) + sign * e.radius * n;
+                let Some((sx, sy, _)) = cam.project(x) else {
+                    continue;
+                };
+                if sx < 0.0 || sy < 0.0 || sx >= w as f64 || sy >= h as f64 {
+                    continue;
+                }
+                let v = cam.view_direction(x);
+                let nv = n.dot(v);
+                if nv <= 0.0 {
+                    continue;
+                }
+                let setup = material.setup(model, nv);
+                let mut radiance = 0.0;
+                for light in &scene.lights {
+                    let Some(inc) = light.incident(x) else {
+                        continue;
+                    };
+                    let l = inc.to_light;
+                    let hv = (l + v).normalize();
+                    let (_, s) = setup.eval_cos_split(n.dot(l), nv, n.dot(hv), hv.dot(l));
+                    radiance += (0..3).map(|c| s[c] * inc.irradiance[c]).sum::<f64>();
+                }
+                // Projected area |J a × J b| of the element's two sides.
+                let c = cam.to_camera(x);
+                let ja = cam.project_vector(c, axis * dt);
+                let db = (-phi.sin() * e.u + phi.cos() * e.w) * (e.radius * dphi);
+                let jb = cam.project_vector(c, db);
+                let area = (ja[0] * jb[1] - ja[1] * jb[0]).abs();
+                let (Some(a), Some(b)) = (
+                    cam.project(x - axis * (0.5 * dt)),
+                    cam.project(x + axis * (0.5 * dt)),
+                ) else {
+                    continue;
+                };
+                pieces.clear();
+                super::splat::clip_to_pixels([a.0, a.1], [b.0, b.1], w, h, &mut pieces);
+                let total: f64 = pieces.iter().map(|p| p.1).sum();
+                if total <= 0.0 {
+                    img[sy as usize * w + sx as usize] += radiance * area;
+                    continue;
+                }
+                for &(pixel, l) in &pieces {
+                    img[pixel as usize] += radiance * area * l / total;
+                }
+            }
+        }
+    }
+    img
+}
