@@ -491,7 +491,7 @@ fn run_render(a: &RenderArgs) -> Result<(), Error> {
     let options = render_options(a);
     let read = ReadOptions {
         allow_outside_dir: a.read.allow_outside,
-        normals: false,
+        normals: true,
     };
     let (summary, written) = with_threads(a.threads, || {
         edgeflux::render::render_file(&a.input, &a.output, &read, &options)

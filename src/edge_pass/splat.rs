@@ -375,6 +375,25 @@ fn draw_edge(
         // the slice the highlight sits (its flux-weighted mean angle).
         let mut specular = vec![[0.0f64; 3]; slices];
         let mut diffuse = vec![[0.0f64; 3]; slices];
+        // The shading sweep at t: from the faces' shading normals there
+        // (they vary along the edge beside a smooth-shaded face), mapped
+        // onto the geometric sweep, dφ_geometric = jac dφ_shading.
+        let lerp = |a: DVec3, b: DVec3| (a * (1.0 - t) + b * t).try_normalize();
+        let su = lerp(e.shading[0][0], e.shading[1][0]).unwrap_or(e.u);
+        let nbt = lerp(e.shading[0][1], e.shading[1][1]).unwrap_or_else(|| normal(phi1));
+        let sw = (nbt - nbt.dot(su) * su).try_normalize().unwrap_or(e.w);
+        let theta_s = nbt.dot(sw).atan2(nbt.dot(su));
+        let (shade_bounds, jac) = if theta_s > 1e-9 {
+            (
+                bounds
+                    .iter()
+                    .map(|b| (b - phi0) / (phi1 - phi0) * theta_s)
+                    .collect::<Vec<f64>>(),
+                (phi1 - phi0) / theta_s,
+            )
+        } else {
+            (bounds.clone(), 1.0)
+        };
         let mut sub_weights = vec![[0.0f64; MAX_SUBLINES]; slices];
         let mut width = vec![0.0f64; slices];
         for s in 0..slices {
@@ -389,9 +408,9 @@ fn draw_edge(
                     continue;
                 };
                 let q = slice_responses(
-                    e.u,
-                    e.w,
-                    &bounds[s..s + 2],
+                    su,
+                    sw,
+                    &shade_bounds[s..s + 2],
                     inc.to_light,
                     v,
                     material,
@@ -399,8 +418,8 @@ fn draw_edge(
                 )[0];
                 let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
                 for c in 0..3 {
-                    specular[s][c] += k * inc.irradiance[c] * q.specular[c];
-                    diffuse[s][c] += k * inc.irradiance[c] * q.diffuse[c];
+                    specular[s][c] += jac * k * inc.irradiance[c] * q.specular[c];
+                    diffuse[s][c] += jac * k * inc.irradiance[c] * q.diffuse[c];
                 }
                 // Where in the slice the highlight sits: the integrand at
                 // the sub-lines' angles.

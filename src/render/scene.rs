@@ -244,6 +244,12 @@ pub struct WorldEdge {
     /// Global triangle ids of faces A and B.
     pub faces: [u32; 2],
     pub material: u32,
+    /// Shading normals of faces A and B at P0 and at P1 (`[[nA, nB] at
+    /// P0, [nA, nB] at P1]`): the file's vertex normals where it has them,
+    /// else the flat face normals. Beside a smooth-shaded face (a turned
+    /// part's side) they differ along the edge, and the fillet's shading
+    /// sweep follows them, as a bevel of a smooth-shaded mesh does.
+    pub shading: [[DVec3; 2]; 2],
 }
 
 /// Everything the passes need.
@@ -546,6 +552,16 @@ pub fn build(
                 })
                 .collect();
     }
+    for e in &mut edges {
+        let th = e.phi[1] - e.phi[0];
+        let nb = th.cos() * e.u + th.sin() * e.w;
+        for (k, p) in [e.p0, e.p1].into_iter().enumerate() {
+            for (side, face_normal) in [(0, e.u), (1, nb)] {
+                let tri = triangles[e.faces[side] as usize];
+                e.shading[k][side] = corner_normal(&positions, &normals, tri, p, face_normal);
+            }
+        }
+    }
     Ok(Scene {
         positions,
         normals,
@@ -589,7 +605,39 @@ fn world_edge(
         concave: e.flags & crate::annotate::flags::CONCAVE != 0,
         faces,
         material,
+        shading: [[u, nb], [u, nb]],
     })
+}
+
+/// The vertex normal of triangle `tri` at its corner nearest `p`, turned
+/// to agree with `face_normal`; `face_normal` itself without normals.
+fn corner_normal(
+    positions: &[Vec3],
+    normals: &[Option<Vec3>],
+    triangle: [u32; 3],
+    p: DVec3,
+    face_normal: DVec3,
+) -> DVec3 {
+    let nearest = triangle
+        .iter()
+        .min_by(|&&a, &&b| {
+            let da = (positions[a as usize].as_dvec3() - p).length_squared();
+            let db = (positions[b as usize].as_dvec3() - p).length_squared();
+            da.total_cmp(&db)
+        })
+        .copied()
+        .unwrap_or(triangle[0]);
+    match normals[nearest as usize] {
+        Some(n) => {
+            let n = n.as_dvec3();
+            if n.dot(face_normal) < 0.0 {
+                -n
+            } else {
+                n
+            }
+        }
+        None => face_normal,
+    }
 }
 
 fn pick_camera(
