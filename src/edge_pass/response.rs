@@ -22,7 +22,7 @@ use glam::DVec3;
 use super::blinn::cos_power_integral;
 use super::integral::{visible_range, Sweep};
 use crate::shade::ggx;
-use crate::shade::principled::{view_kinks, Material, Model};
+use crate::shade::principled::{view_kinks, Model, Prepared};
 
 fn nodes() -> &'static [(f64, f64)] {
     static NODES: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
@@ -65,9 +65,9 @@ pub fn slice_responses(
     bounds: &[f64],
     l: DVec3,
     v: DVec3,
-    material: &Material,
-    model: Model,
+    material: &Prepared,
 ) -> Vec<SliceResponse> {
+    let model = material.model();
     let mut out = vec![SliceResponse::default(); bounds.len().saturating_sub(1)];
     let (Some(&first), Some(&last)) = (bounds.first(), bounds.last()) else {
         return out;
@@ -103,10 +103,22 @@ pub fn slice_responses(
             break;
         }
     }
-    // Table kinks of N·V within four lobe widths of the peak.
+    // Table kinks of N·V within four lobe widths of the peak: only nodes
+    // inside the range N·V takes there need their crossing solved.
     let (phi_v, len_v) = across(u, w, v);
     let centre_v = unwrap_near(phi_v, 0.5 * (a + b));
-    for &k in view_kinks() {
+    let (lo_p, hi_p) = ((peak - 4.0 * width).max(a), (peak + 4.0 * width).min(b));
+    let nv_at = |p: f64| len_v * (p - centre_v).cos();
+    let mut mu_lo = nv_at(lo_p).min(nv_at(hi_p));
+    let mu_hi = if lo_p <= centre_v && centre_v <= hi_p {
+        len_v
+    } else {
+        nv_at(lo_p).max(nv_at(hi_p))
+    };
+    if hi_p <= lo_p {
+        mu_lo = f64::INFINITY;
+    }
+    for &k in view_kinks().iter().filter(|&&k| k >= mu_lo && k <= mu_hi) {
         if k > 0.0 && k < len_v {
             let off = (k / len_v).acos();
             for p in [centre_v - off, centre_v + off] {
@@ -131,7 +143,7 @@ pub fn slice_responses(
         if nl <= 0.0 || nv <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
         }
-        let setup = material.setup(model, nv);
+        let setup = material.setup(nv);
         // For the cos^k lobe N·H = −1 leaves the diffuse part only; the lobe
         // is added in closed form below.
         let nh = if specular_closed_form { -1.0 } else { n.dot(h) };
@@ -182,14 +194,14 @@ pub fn slice_responses(
 }
 
 /// The Fresnel-weighted specular weight per channel of the cos^k model.
-fn blinn_specular_weights(material: &Material, hl: f64) -> [f64; 3] {
+fn blinn_specular_weights(material: &Prepared, hl: f64) -> [f64; 3] {
     use crate::shade::fresnel;
     use crate::shade::principled::IOR;
-    let m = material.metallic.clamp(0.0, 1.0);
+    let m = material.metallic;
     let diel = (1.0 - m) * fresnel::dielectric(hl, IOR);
     material
-        .base_color
-        .map(|c| m * fresnel::schlick(c.clamp(0.0, 1.0), hl) + diel)
+        .f0_metal
+        .map(|c| m * fresnel::schlick(c, hl) + diel)
 }
 
 /// ∫ max(N·V, 0) dφ over [lo, hi]: the fillet's projected width per unit
@@ -208,6 +220,7 @@ pub fn facing_measure(u: DVec3, w: DVec3, lo: f64, hi: f64, v: DVec3) -> f64 {
 mod tests {
     use super::*;
     use crate::shade::ggx::spherical_direction as dir;
+    use crate::shade::principled::Material;
 
     /// The whole sweep, and the sum of its slices, match a fine midpoint rule
     /// of the same integrand to 1e-4 relative (the rendering cut policy
@@ -239,11 +252,12 @@ mod tests {
                     (dir(0.2, 1.0), dir(1.2, 0.0)),
                 ] {
                     let bounds: Vec<f64> = (0..=7).map(|i| theta * i as f64 / 7.0).collect();
-                    let parts: Vec<[f64; 3]> = slice_responses(u, w, &bounds, l, v, m, model)
+                    let pm = m.prepare(model);
+                    let parts: Vec<[f64; 3]> = slice_responses(u, w, &bounds, l, v, &pm)
                         .iter()
                         .map(SliceResponse::total)
                         .collect();
-                    let whole = slice_responses(u, w, &[0.0, theta], l, v, m, model)[0].total();
+                    let whole = slice_responses(u, w, &[0.0, theta], l, v, &pm)[0].total();
                     let h = (l + v).normalize();
                     let n = 400_000;
                     let mut fine = [0.0; 3];

@@ -41,7 +41,7 @@ use super::response::{facing_measure, slice_responses};
 use crate::render::bvh::Bvh;
 use crate::render::face::FaceBuffers;
 use crate::render::scene::{Scene, WorldEdge};
-use crate::shade::principled::Model;
+use crate::shade::principled::Prepared;
 
 /// Widest slice on screen, in pixels.
 const SLICE_PX: f64 = 0.05;
@@ -248,7 +248,7 @@ fn draw_edge(
     scene: &Scene,
     bvh: &Bvh,
     faces: &FaceBuffers,
-    model: Model,
+    prepared: &[Prepared],
     e: &WorldEdge,
     trim: [f64; 2],
 ) -> Vec<Splat> {
@@ -316,7 +316,7 @@ fn draw_edge(
     let bounds: Vec<f64> = (0..=slices)
         .map(|i| phi0 + (phi1 - phi0) * i as f64 / slices as f64)
         .collect();
-    let material = &scene.materials[e.material as usize];
+    let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
     let mut pieces = Vec::new();
@@ -336,6 +336,16 @@ fn draw_edge(
             continue;
         }
         let n_s = [-jt[1] / jt_len, jt[0] / jt_len];
+        // Which slices the viewer sees (tested first: hidden stretches of
+        // an edge cost no lighting).
+        let slice_visible: Vec<bool> = (0..slices)
+            .map(|s| {
+                let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
+                cam.project(point(centre_phi, t))
+                    .is_some_and(|(sx, sy, depth)| visible(scene, faces, e, sx, sy, depth))
+            })
+            .collect();
+        let any_visible = slice_visible.iter().any(|&v| v);
         // Per light: incident light and its visibility from the fillet.
         let mut lit = Vec::with_capacity(scene.lights.len());
         let sweep = super::integral::Sweep {
@@ -343,7 +353,7 @@ fn draw_edge(
             w: e.w,
             phi: [phi0, phi1],
         };
-        for light in &scene.lights {
+        for light in scene.lights.iter().filter(|_| any_visible) {
             let Some(inc) = light.incident(mid) else {
                 continue;
             };
@@ -396,7 +406,7 @@ fn draw_edge(
         };
         let mut sub_weights = vec![[0.0f64; MAX_SUBLINES]; slices];
         let mut width = vec![0.0f64; slices];
-        for s in 0..slices {
+        for s in (0..slices).filter(|&s| slice_visible[s] && !lit.is_empty()) {
             let x = point(0.5 * (bounds[s] + bounds[s + 1]), t);
             let v = cam.view_direction(x);
             let Some(k) = projection_factor(cam, x, t_dir, v) else {
@@ -407,15 +417,8 @@ fn draw_edge(
                 let Some(inc) = light.incident(x) else {
                     continue;
                 };
-                let q = slice_responses(
-                    su,
-                    sw,
-                    &shade_bounds[s..s + 2],
-                    inc.to_light,
-                    v,
-                    material,
-                    model,
-                )[0];
+                let q =
+                    slice_responses(su, sw, &shade_bounds[s..s + 2], inc.to_light, v, material)[0];
                 let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
                 for c in 0..3 {
                     specular[s][c] += jac * k * inc.irradiance[c] * q.specular[c];
@@ -429,24 +432,15 @@ fn draw_edge(
                         + (bounds[s + 1] - bounds[s]) * (k as f64 + 0.5) / sublines as f64;
                     let n = normal(phi);
                     let (nl, nv) = (n.dot(inc.to_light), n.dot(v));
-                    let (_, sp) = material.setup(model, nv).eval_cos_split(
-                        nl,
-                        nv,
-                        n.dot(h),
-                        h.dot(inc.to_light),
-                    );
+                    let (_, sp) =
+                        material
+                            .setup(nv)
+                            .eval_cos_split(nl, nv, n.dot(h), h.dot(inc.to_light));
                     *wk += grey * (sp[0] + sp[1] + sp[2]) * nv.max(0.0);
                 }
             }
         }
-        for s in 0..slices {
-            let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
-            let Some((sx, sy, depth)) = cam.project(point(centre_phi, t)) else {
-                continue;
-            };
-            if !visible(scene, faces, e, sx, sy, depth) {
-                continue;
-            }
+        for s in (0..slices).filter(|&s| slice_visible[s]) {
             let spec = specular[s].map(|f| f * e.radius);
             let diff = diffuse[s].map(|f| f * e.radius);
             // The slice as `sublines` lines across its width: the specular
@@ -536,7 +530,7 @@ pub fn render_edges(
     scene: &Scene,
     bvh: &Bvh,
     faces: &FaceBuffers,
-    model: Model,
+    prepared: &[Prepared],
     progress: &indicatif::ProgressBar,
 ) -> EdgeBuffers {
     let (w, h) = (scene.camera.width, scene.camera.height);
@@ -547,7 +541,7 @@ pub fn render_edges(
         .par_iter()
         .zip(trims.par_iter())
         .map(|(e, &trim)| {
-            let s = draw_edge(scene, bvh, faces, model, e, trim);
+            let s = draw_edge(scene, bvh, faces, prepared, e, trim);
             progress.inc(1);
             s
         })

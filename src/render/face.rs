@@ -4,9 +4,14 @@
 //! - Coverage: n × n samples per pixel, one per stratum of the pixel
 //!   square, each jittered by a fixed hash of (pixel, sample), so the mean
 //!   over them estimates the box filter of width 1 (Cycles' BOX filter).
-//! - Pixels whose samples disagree (a geometry edge, or a shadow boundary
-//!   of any light), or that a triangle overlaps without winning a sample,
-//!   are rasterised and shaded again at m × m samples.
+//! - Pixels crossed by a shadow boundary of any light (their samples
+//!   disagree on which lights they see) are rasterised and shaded again at
+//!   m × m samples.
+//! - Pixels crossed by a geometry edge (their samples disagree on the
+//!   triangle, or a front-facing triangle overlaps the pixel without
+//!   winning a sample) get m × m coverage samples, each taking its
+//!   triangle's mean shading over the base samples: coverage, which carries
+//!   the contrast at an edge, is resolved finely, shading at the base rate.
 //! - Depth is compared as an affine function of screen position (1/z in
 //!   perspective, z in orthographic), ties broken by the lower triangle id.
 //! - Shading: the exact hit of the sample's ray with the winning triangle,
@@ -22,7 +27,7 @@ use rayon::prelude::*;
 
 use super::bvh::Bvh;
 use super::scene::{Projection, Scene};
-use crate::shade::principled::Model;
+use crate::shade::principled::Prepared;
 
 /// Pixels per side of a raster tile.
 const TILE: usize = 16;
@@ -261,6 +266,7 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
 }
 
 /// One shaded sample.
+#[derive(Clone)]
 struct Shaded {
     rgb: [f64; 3],
     /// Bit i set when light i reaches the point (first 64 lights).
@@ -269,7 +275,7 @@ struct Shaded {
 }
 
 /// Shade triangle `tri` where the ray through (x, y) meets it.
-fn shade(scene: &Scene, bvh: &Bvh, model: Model, tri: u32, x: f64, y: f64) -> Shaded {
+fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f64) -> Shaded {
     let cam = &scene.camera;
     let (o, d) = cam.ray(x, y);
     let [ia, ib, ic] = scene.triangles[tri as usize];
@@ -307,9 +313,10 @@ fn shade(scene: &Scene, bvh: &Bvh, model: Model, tri: u32, x: f64, y: f64) -> Sh
         ng = -ng;
         n = -n;
     }
-    let material = &scene.materials[scene.tri_material[tri as usize] as usize];
+    let m = scene.tri_material[tri as usize] as usize;
+    let material = &scene.materials[m];
     let nv = n.dot(view);
-    let setup = material.setup(model, nv);
+    let setup = prepared[m].setup(nv);
     let mut rgb = material.emission;
     let mut lit = 0u64;
     let eps = 1e-6 * scene.extent + 1e-7 * hit.abs().max_element();
@@ -362,6 +369,7 @@ fn raster_pixel(
     let mut out = vec![(u32::MAX, f64::NEG_INFINITY); n * n];
     let (pxi, pyi) = (px as i64, py as i64);
     let mut overlapping: Vec<u32> = Vec::new();
+    let positions: Vec<(f64, f64)> = (0..n * n).map(|k| sample_position(px, py, k, n)).collect();
     for &t in tris {
         let st = &screen[t as usize];
         if pxi < st.bbox[0] || pxi > st.bbox[2] || pyi < st.bbox[1] || pyi > st.bbox[3] {
@@ -370,8 +378,7 @@ fn raster_pixel(
         if st.front && st.overlaps_pixel(px as f64, py as f64) {
             overlapping.push(st.id);
         }
-        for (k, slot) in out.iter_mut().enumerate() {
-            let (x, y) = sample_position(px, py, k, n);
+        for (slot, &(x, y)) in out.iter_mut().zip(&positions) {
             if let Some(key) = st.test(x, y) {
                 if key > slot.1 || (key == slot.1 && st.id < slot.0) {
                     *slot = (st.id, key);
@@ -381,6 +388,74 @@ fn raster_pixel(
     }
     let missed = overlapping.iter().any(|id| !out.iter().any(|s| s.0 == *id));
     (out, missed)
+}
+
+/// One tile's base raster, triangle by triangle: per pixel the n × n
+/// samples' (triangle, depth key), whether a front-facing triangle overlaps
+/// the pixel without winning a sample, and the triangles overlapping the
+/// pixel (the candidates for a finer raster).
+struct TileRaster {
+    samples: Vec<Vec<(u32, f64)>>,
+    missed: Vec<bool>,
+    candidates: Vec<Vec<u32>>,
+}
+
+fn raster_tile(
+    screen: &[ScreenTri],
+    bin: &[u32],
+    x0: usize,
+    y0: usize,
+    w: usize,
+    h: usize,
+    n: usize,
+) -> TileRaster {
+    let mut samples = vec![vec![(u32::MAX, f64::NEG_INFINITY); n * n]; w * h];
+    let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); w * h];
+    let positions: Vec<Vec<(f64, f64)>> = (0..w * h)
+        .map(|i| {
+            let (px, py) = (x0 + i % w, y0 + i / w);
+            (0..n * n).map(|k| sample_position(px, py, k, n)).collect()
+        })
+        .collect();
+    for &t in bin {
+        let st = &screen[t as usize];
+        let xa = (st.bbox[0].max(x0 as i64)) as usize;
+        let xb = (st.bbox[2].min((x0 + w) as i64 - 1)) as i64;
+        let ya = (st.bbox[1].max(y0 as i64)) as usize;
+        let yb = (st.bbox[3].min((y0 + h) as i64 - 1)) as i64;
+        if (xb as i64) < xa as i64 || (yb as i64) < ya as i64 {
+            continue;
+        }
+        for py in ya..=yb as usize {
+            for px in xa..=xb as usize {
+                if !st.overlaps_pixel(px as f64, py as f64) {
+                    continue;
+                }
+                let local = (py - y0) * w + (px - x0);
+                candidates[local].push(t);
+                for (slot, &(x, y)) in samples[local].iter_mut().zip(&positions[local]) {
+                    if let Some(key) = st.test(x, y) {
+                        if key > slot.1 || (key == slot.1 && st.id < slot.0) {
+                            *slot = (st.id, key);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let missed = (0..w * h)
+        .map(|i| {
+            candidates[i].iter().any(|&t| {
+                let st = &screen[t as usize];
+                st.front && !samples[i].iter().any(|s| s.0 == st.id)
+            })
+        })
+        .collect();
+    TileRaster {
+        samples,
+        missed,
+        candidates,
+    }
 }
 
 struct TileResult {
@@ -402,7 +477,7 @@ struct TileResult {
 pub fn render_faces(
     scene: &Scene,
     bvh: &Bvh,
-    model: Model,
+    prepared: &[Prepared],
     sampling: Sampling,
     progress: &indicatif::ProgressBar,
 ) -> FaceBuffers {
@@ -447,10 +522,12 @@ pub fn render_faces(
                 sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
                 refined: 0,
             };
+            let raster = raster_tile(&screen, bin, x0, y0, w, h, n0);
             for py in y0..y0 + h {
                 for px in x0..x0 + w {
                     let local = (py - y0) * w + (px - x0);
-                    let (base, missed) = raster_pixel(&screen, bin, px, py, n0);
+                    let (base, missed) = (&raster.samples[local], raster.missed[local]);
+                    let bin = &raster.candidates[local];
                     for (k, &(id, key)) in base.iter().enumerate() {
                         r.sample_tri[local * n0 * n0 + k] = id;
                         if id != u32::MAX {
@@ -469,18 +546,72 @@ pub fn render_faces(
                             .map(|(k, &(id, key))| {
                                 (id != u32::MAX).then(|| {
                                     let (x, y) = sample_position(px, py, k, n);
-                                    (shade(scene, bvh, model, id, x, y), id, key)
+                                    (shade(scene, bvh, prepared, id, x, y), id, key)
                                 })
                             })
                             .collect::<Vec<_>>()
                     };
-                    let mut shaded = shade_set(&base, n0);
+                    let mut shaded = shade_set(base, n0);
                     let mut n = n0;
                     let lit: Vec<u64> = shaded.iter().flatten().map(|s| s.0.lit).collect();
                     let shadow_mixed = lit.iter().any(|&m| m != lit[0]);
-                    if (mixed || shadow_mixed) && n1 > n0 {
+                    if shadow_mixed && n1 > n0 {
+                        // A shadow boundary: shade every fine sample.
                         let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
                         shaded = shade_set(&fine, n1);
+                        n = n1;
+                        r.refined += 1;
+                    } else if mixed && n1 > n0 {
+                        // A geometry edge: fine coverage, each fine sample
+                        // taking its triangle's mean shading over the base
+                        // samples (or, for a triangle no base sample saw,
+                        // its shading at its first fine sample).
+                        let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
+                        let mut by_triangle: Vec<(u32, Shaded, usize)> = Vec::new();
+                        for (s, id, _) in shaded.iter().flatten() {
+                            match by_triangle.iter_mut().find(|t| t.0 == *id) {
+                                Some(t) => {
+                                    for c in 0..3 {
+                                        t.1.rgb[c] += s.rgb[c];
+                                    }
+                                    t.1.normal += s.normal;
+                                    t.2 += 1;
+                                }
+                                None => by_triangle.push((
+                                    *id,
+                                    Shaded {
+                                        rgb: s.rgb,
+                                        lit: s.lit,
+                                        normal: s.normal,
+                                    },
+                                    1,
+                                )),
+                            }
+                        }
+                        for t in &mut by_triangle {
+                            let k = t.2 as f64;
+                            t.1.rgb = t.1.rgb.map(|v| v / k);
+                            t.1.normal /= k;
+                            t.2 = 1;
+                        }
+                        shaded = fine
+                            .iter()
+                            .enumerate()
+                            .map(|(k, &(id, key))| {
+                                (id != u32::MAX).then(|| {
+                                    let s = match by_triangle.iter().find(|t| t.0 == id) {
+                                        Some(t) => t.1.clone(),
+                                        None => {
+                                            let (x, y) = sample_position(px, py, k, n1);
+                                            let s = shade(scene, bvh, prepared, id, x, y);
+                                            by_triangle.push((id, s.clone(), 1));
+                                            s
+                                        }
+                                    };
+                                    (s, id, key)
+                                })
+                            })
+                            .collect();
                         n = n1;
                         r.refined += 1;
                     }

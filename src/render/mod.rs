@@ -186,9 +186,14 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     )?;
     warnings.extend(scene.warnings.iter().cloned());
     let bvh = bvh::Bvh::build(&scene.positions, &scene.triangles);
+    let prepared: Vec<_> = scene
+        .materials
+        .iter()
+        .map(|m| m.prepare(options.model))
+        .collect();
     let bar = progress_bar(options.quiet, "faces");
     let t_face = Instant::now();
-    let face = face::render_faces(&scene, &bvh, options.model, options.sampling, &bar);
+    let face = face::render_faces(&scene, &bvh, &prepared, options.sampling, &bar);
     bar.finish_and_clear();
     let face_seconds = t_face.elapsed().as_secs_f64();
     if face.coverage.iter().all(|&c| c == 0.0) {
@@ -199,7 +204,7 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     }
     let bar = progress_bar(options.quiet, "edges");
     let t_edge = Instant::now();
-    let edge = render_edges(&scene, &bvh, &face, options.model, &bar);
+    let edge = render_edges(&scene, &bvh, &face, &prepared, &bar);
     bar.finish_and_clear();
     let edge_seconds = t_edge.elapsed().as_secs_f64();
     let n = options.width * options.height;

@@ -198,17 +198,23 @@ pub fn table_nodes() -> Vec<f64> {
 }
 
 /// The average albedo E_avg(ρ) = ∫₀¹ 2μ E(μ, ρ²) dμ at the 32 nodes
-/// ρ = k/31, as Cycles' `ggx_Eavg` table.
+/// ρ = k/31, as Cycles' `ggx_Eavg` table: the exact integral of 2μ times
+/// the albedo table's piecewise-linear E(μ) (within 1e-4 of the integral
+/// of the exact E; Cycles' own table is a Monte Carlo estimate).
 pub fn average_albedo_table() -> &'static [f64; TABLE_SIZE] {
     static TABLE: OnceLock<[f64; TABLE_SIZE]> = OnceLock::new();
     TABLE.get_or_init(|| {
-        let nodes = gauss_legendre(48);
+        let table = albedo_table();
+        let h = 1.0 / (TABLE_SIZE - 1) as f64;
         let mut t = [0.0; TABLE_SIZE];
         for (r, e) in t.iter_mut().enumerate() {
-            let rho = r as f64 / (TABLE_SIZE - 1) as f64;
-            *e = nodes
-                .iter()
-                .map(|&(mu, w)| w * 2.0 * mu * albedo(mu, rho * rho))
+            // ∫ 2μ (a (1 − s) + b s) dμ over [μ0, μ0 + h], μ = μ0 + s h.
+            *e = (0..TABLE_SIZE - 1)
+                .map(|k| {
+                    let (a, b) = (table[r][k], table[r][k + 1]);
+                    let m0 = k as f64 * h;
+                    2.0 * h * (a * (m0 / 2.0 + h / 6.0) + b * (m0 / 2.0 + h / 3.0))
+                })
                 .sum();
         }
         t
@@ -230,8 +236,17 @@ pub fn average_albedo_lookup(alpha: f64) -> f64 {
 /// 1 + F_ms (1 − E)/E with F_ms = F_ss E_avg / (1 − F_ss (1 − E_avg)).
 /// With F_ss = 1 it is 1/E, the white lobe's [`multiscatter_factor`].
 pub fn multiscatter_factor_coloured(mu_o: f64, alpha: f64, fss: f64) -> f64 {
-    let e = albedo_lookup(mu_o, alpha).max(1e-6);
-    let e_avg = average_albedo_lookup(alpha);
+    multiscatter_from(
+        albedo_lookup(mu_o, alpha),
+        average_albedo_lookup(alpha),
+        fss,
+    )
+}
+
+/// [`multiscatter_factor_coloured`] from E and E_avg already looked up.
+#[inline]
+pub fn multiscatter_from(e: f64, e_avg: f64, fss: f64) -> f64 {
+    let e = e.max(1e-6);
     let fms = fss * e_avg / (1.0 - fss * (1.0 - e_avg));
     1.0 + fms * (1.0 - e) / e
 }

@@ -153,34 +153,112 @@ impl Material {
 
     /// Set up the BSDF for a view at cos θ = `mu` from the normal.
     pub fn setup(&self, model: Model, mu: f64) -> ViewSetup {
+        self.prepare(model).setup(mu)
+    }
+
+    /// Everything of the BSDF that does not depend on the view, looked up
+    /// once: the albedo and Fresnel-factor tables' rows at this roughness
+    /// (and IOR), so that [`Prepared::setup`] only interpolates in μ.
+    pub fn prepare(&self, model: Model) -> Prepared {
         let alpha = self.alpha();
-        let metallic = self.metallic.clamp(0.0, 1.0);
-        let f0_metal = self.base_color.map(|c| c.clamp(0.0, 1.0));
-        let base = self.base_color.map(|c| c.max(0.0));
+        let n_e = (ggx::TABLE_SIZE - 1) as f64;
+        let mut e_row = [0.0; ggx::TABLE_SIZE];
+        let mut s_row = [0.0; S_SIZE];
+        if model == Model::Principled {
+            for (k, e) in e_row.iter_mut().enumerate() {
+                *e = ggx::albedo_lookup(k as f64 / n_e, alpha);
+            }
+            let n_s = (S_SIZE - 1) as f64;
+            for (k, v) in s_row.iter_mut().enumerate() {
+                *v = fresnel_factor(k as f64 / n_s, alpha, IOR);
+            }
+        }
+        Prepared {
+            model,
+            alpha,
+            metallic: self.metallic.clamp(0.0, 1.0),
+            f0_metal: self.base_color.map(|c| c.clamp(0.0, 1.0)),
+            base: self.base_color.map(|c| c.max(0.0)),
+            e_avg: ggx::average_albedo_lookup(alpha),
+            e_row,
+            s_row,
+        }
+    }
+}
+
+/// A material prepared for one BSDF model: see [`Material::prepare`].
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    model: Model,
+    alpha: f64,
+    pub(crate) metallic: f64,
+    pub(crate) f0_metal: [f64; 3],
+    base: [f64; 3],
+    e_avg: f64,
+    /// E(μ) at μ = k/31 for this α (exact bilinear-table values).
+    e_row: [f64; ggx::TABLE_SIZE],
+    /// s(μ) at μ = k/15 for this α and IOR 1.5.
+    s_row: [f64; S_SIZE],
+}
+
+/// Linear interpolation in a row over [0, 1] with nodes k/(n − 1), as
+/// Cycles' lookup tables read (exactly the bilinear and trilinear lookups
+/// with the other coordinates fixed).
+fn row_lookup(row: &[f64], x: f64) -> f64 {
+    let n = (row.len() - 1) as f64;
+    let x = x.clamp(0.0, 1.0) * n;
+    let i = x.floor().min(n - 1.0);
+    let f = x - i;
+    let i = i as usize;
+    row[i] * (1.0 - f) + row[i + 1] * f
+}
+
+impl Prepared {
+    /// Set up the BSDF for a view at cos θ = `mu` from the normal.
+    pub fn setup(&self, mu: f64) -> ViewSetup {
+        let (alpha, metallic, f0_metal) = (self.alpha, self.metallic, self.f0_metal);
         let f0 = fresnel::f0_from_ior(IOR);
-        let (metal_ms, dielectric_ms, diffuse_weight) = match model {
+        let (metal_ms, dielectric_ms, diffuse_weight) = match self.model {
             Model::Principled => {
-                let metal_ms = f0_metal
-                    .map(|c| ggx::multiscatter_factor_coloured(mu, alpha, c + (1.0 - c) / 21.0));
-                let fss = dielectric_fss(IOR);
-                let dielectric_ms = ggx::multiscatter_factor_coloured(mu, alpha, fss);
-                // The layer albedo: E (1 + F_ms (1 − E)/E) mix(F0, 1, s).
-                let e = ggx::albedo_lookup(mu, alpha);
-                let s = fresnel_factor(mu, alpha, IOR);
-                let layer = e * dielectric_ms * (f0 + (1.0 - f0) * s);
-                (metal_ms, dielectric_ms, (1.0 - layer).clamp(0.0, 1.0))
+                let e = row_lookup(&self.e_row, mu);
+                let e_avg = self.e_avg;
+                let metal_ms = if metallic > 0.0 {
+                    f0_metal.map(|c| ggx::multiscatter_from(e, e_avg, c + (1.0 - c) / 21.0))
+                } else {
+                    [1.0; 3]
+                };
+                if metallic >= 1.0 {
+                    (metal_ms, 1.0, 0.0)
+                } else {
+                    let dielectric_ms = ggx::multiscatter_from(e, e_avg, dielectric_fss(IOR));
+                    // The layer albedo: E (1 + F_ms (1 − E)/E) mix(F0, 1, s).
+                    let s = row_lookup(&self.s_row, mu);
+                    let layer = e * dielectric_ms * (f0 + (1.0 - f0) * s);
+                    (metal_ms, dielectric_ms, (1.0 - layer).clamp(0.0, 1.0))
+                }
             }
             Model::Blinn { .. } => ([1.0; 3], 1.0, 1.0 - fresnel::dielectric(mu, IOR)),
         };
         ViewSetup {
-            model,
+            model: self.model,
             alpha,
             metallic,
             f0_metal,
             metal_ms,
             dielectric_ms,
-            diffuse: base.map(|c| (1.0 - metallic) * c * diffuse_weight / PI),
+            diffuse: self
+                .base
+                .map(|c| (1.0 - metallic) * c * diffuse_weight / PI),
         }
+    }
+
+    /// The specular lobe's GGX α (as the material's).
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    pub fn model(&self) -> Model {
+        self.model
     }
 }
 
@@ -246,6 +324,24 @@ mod tests {
     use super::*;
     use crate::shade::ggx::spherical_direction as dir;
     use glam::DVec3;
+
+    /// The prepared rows reproduce the full table lookups exactly.
+    #[test]
+    fn prepared_setup_equals_direct_lookups() {
+        let m = Material {
+            base_color: [0.6, 0.05, 0.04],
+            metallic: 0.3,
+            roughness: 0.37,
+            emission: [0.0; 3],
+        };
+        let p = m.prepare(Model::Principled);
+        for mu in [0.0, 0.013, 0.2, 0.5, 0.77, 1.0] {
+            let e = ggx::albedo_lookup(mu, m.alpha());
+            assert!((row_lookup(&p.e_row, mu) - e).abs() < 1e-12);
+            let s = fresnel_factor(mu, m.alpha(), IOR);
+            assert!((row_lookup(&p.s_row, mu) - s).abs() < 1e-12);
+        }
+    }
 
     fn eval(m: &Material, l: DVec3, v: DVec3) -> [f64; 3] {
         let h = (l + v).normalize();
