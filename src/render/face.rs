@@ -419,15 +419,19 @@ fn raster_tile(
         .collect();
     for &t in bin {
         let st = &screen[t as usize];
-        let xa = (st.bbox[0].max(x0 as i64)) as usize;
-        let xb = (st.bbox[2].min((x0 + w) as i64 - 1)) as i64;
-        let ya = (st.bbox[1].max(y0 as i64)) as usize;
-        let yb = (st.bbox[3].min((y0 + h) as i64 - 1)) as i64;
-        if (xb as i64) < xa as i64 || (yb as i64) < ya as i64 {
+        let (xa, xb) = (
+            st.bbox[0].max(x0 as i64),
+            st.bbox[2].min((x0 + w) as i64 - 1),
+        );
+        let (ya, yb) = (
+            st.bbox[1].max(y0 as i64),
+            st.bbox[3].min((y0 + h) as i64 - 1),
+        );
+        if xb < xa || yb < ya {
             continue;
         }
-        for py in ya..=yb as usize {
-            for px in xa..=xb as usize {
+        for py in ya as usize..=yb as usize {
+            for px in xa as usize..=xb as usize {
                 if !st.overlaps_pixel(px as f64, py as f64) {
                     continue;
                 }
