@@ -120,6 +120,66 @@ pub fn cos_power_integral(k: f64, lo: f64, hi: f64) -> f64 {
     cos_power_antiderivative(k, b) - cos_power_antiderivative(k, a)
 }
 
+/// The paper's shortcut, as we reconstruct it (the paper gives no
+/// coefficients): cos^k ψ replaced by the even quartic a0 + a2 ψ² + a4 ψ⁴
+/// fitted by least squares on |ψ| ≤ ψc, where cos^k ψc = 10⁻³, and zero
+/// beyond; its integral is the 5th-degree odd polynomial
+/// a0 ψ + a2 ψ³/3 + a4 ψ⁵/5, clamped at ±ψc.
+pub fn paper_polynomial_integral(k: f64, lo: f64, hi: f64) -> f64 {
+    let psi_c = if k > 0.0 {
+        (1e-3f64.powf(1.0 / k)).acos().min(PI / 2.0)
+    } else {
+        PI / 2.0
+    };
+    // Normal equations of the fit on a fine grid (Gram matrix of 1, ψ², ψ⁴).
+    let n = 400;
+    let (mut g, mut r) = ([[0.0f64; 3]; 3], [0.0f64; 3]);
+    for i in 0..n {
+        let x = psi_c * (i as f64 + 0.5) / n as f64;
+        let basis = [1.0, x * x, x.powi(4)];
+        let y = x.cos().powf(k);
+        for a in 0..3 {
+            r[a] += basis[a] * y;
+            for b in 0..3 {
+                g[a][b] += basis[a] * basis[b];
+            }
+        }
+    }
+    let c = solve3(g, r);
+    let antiderivative = |x: f64| {
+        let x = x.clamp(-psi_c, psi_c);
+        c[0] * x + c[1] * x.powi(3) / 3.0 + c[2] * x.powi(5) / 5.0
+    };
+    if hi <= lo {
+        return 0.0;
+    }
+    antiderivative(hi) - antiderivative(lo)
+}
+
+/// Gaussian elimination for a 3 × 3 system.
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
+    for col in 0..3 {
+        let pivot = (col..3)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..3 {
+            let f = a[row][col] / a[col][col];
+            for k in col..3 {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 3];
+    for row in (0..3).rev() {
+        let s: f64 = (row + 1..3).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - s) / a[row][row];
+    }
+    x
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,5 +233,60 @@ mod tests {
             (int_path - real_path).abs() < 1e-12,
             "{int_path} vs {real_path}"
         );
+    }
+
+    /// The sweep of the φ-integral accuracy test, for the cos^k lobe: our
+    /// closed form and the paper's 5th-degree polynomial against composite
+    /// Simpson. Exponents k = 2/α² − 2 (the Blinn lobe as wide as GGX at α)
+    /// for α over 0.05–1, turning angles 10°–170°, and lobe peaks inside,
+    /// at and beyond the sweep's ends, wherever the range holds at least
+    /// 0.1% of the lobe. Prints both, and holds the closed form to 1e-9
+    /// (run with `--nocapture` to see the table).
+    #[test]
+    fn paper_polynomial_sweep() {
+        let mut rows = Vec::new();
+        let (mut worst_ours, mut worst_paper) = (0.0f64, 0.0f64);
+        for alpha in [0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0] {
+            let k: f64 = 2.0 / (alpha * alpha) - 2.0;
+            let (mut ours_max, mut paper_max, mut paper_sum, mut count) = (0.0f64, 0.0f64, 0.0, 0);
+            for turn_deg in [10.0, 30.0, 60.0, 90.0, 120.0, 150.0, 170.0] {
+                let theta = f64::to_radians(turn_deg);
+                for frac in [-0.3, 0.0, 0.25, 0.5, 0.8, 1.0, 1.4] {
+                    // The lobe peak φ_H at frac × θ; the integral runs over
+                    // [0 − φ_H, θ − φ_H].
+                    let peak = frac * theta;
+                    let (lo, hi) = (-peak, theta - peak);
+                    let f = |t: f64| t.cos().max(0.0).powf(k);
+                    let (a, b) = (lo.max(-PI / 2.0), hi.min(PI / 2.0));
+                    if b <= a {
+                        continue;
+                    }
+                    let reference = simpson(f, a, b, 200_000);
+                    // Cases that matter: at least 0.1% of the whole lobe
+                    // (in the far tails both sides are rounding noise).
+                    if reference < 1e-3 * cos_power_integral(k, -PI / 2.0, PI / 2.0) {
+                        continue;
+                    }
+                    let ours = (cos_power_integral(k, lo, hi) - reference).abs() / reference;
+                    let paper = (paper_polynomial_integral(k, lo, hi) - reference).abs() / reference;
+                    ours_max = ours_max.max(ours);
+                    paper_max = paper_max.max(paper);
+                    paper_sum += paper;
+                    count += 1;
+                }
+            }
+            worst_ours = worst_ours.max(ours_max);
+            worst_paper = worst_paper.max(paper_max);
+            rows.push(format!(
+                "  α {alpha:4.2} (k {k:8.1}): closed form max {ours_max:9.2e} | paper's polynomial max {paper_max:9.2e}, mean {:9.2e}",
+                paper_sum / count as f64
+            ));
+        }
+        eprintln!(
+            "\nφ-integral of cos^k over the sweep, relative error against Simpson:\n{}\n  worst: closed form {worst_ours:.2e}, polynomial {worst_paper:.2e}",
+            rows.join("\n")
+        );
+        assert!(worst_ours < 1e-9, "closed form {worst_ours}");
+        assert!(worst_paper > 100.0 * worst_ours, "the polynomial is the rougher one");
     }
 }
