@@ -18,7 +18,7 @@ fn main() {
         .unwrap()
         .unwrap();
     let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
-    let truth = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 4000, 400);
+    let truth = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
     let cam = &scene.camera;
     let mut keep = vec![true; w * h];
     for e in &scene.edges {

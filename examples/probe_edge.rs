@@ -23,7 +23,7 @@ fn main() {
         .unwrap()
         .expect("an annotated scene");
     let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
-    let img = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 600, 300);
+    let img = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
     for y in win[2]..=win[3] {
         let row: Vec<String> = (win[0]..=win[1])
             .map(|x| format!("{:6.3}", img[y * w + x]))

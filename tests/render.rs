@@ -350,9 +350,9 @@ fn nothing_in_view_is_a_warning() {
 /// near projected corners are left out (the pass trims fillets there, the
 /// brute force does not). Tolerances: total flux 0.1% and per-pixel
 /// relative RMSE 1%; measured 2e-5 and 0.3–0.45%. The brute force's own
-/// discretisation (4000 × 400 elements per edge, each spread along the
-/// edge by exact length) changes neither figure when refined to 2000 ×
-/// 3000.
+/// discretisation (40 elements per pixel along the edge, each spread by
+/// exact length, and 100 per pixel across) changes neither figure when
+/// refined.
 #[test]
 fn edge_layer_matches_a_brute_force_surface_integral() {
     use edgeflux::render::scene::build;
@@ -372,7 +372,7 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
             .unwrap();
         let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
         let truth =
-            edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 4000, 400);
+            edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
         let cam = &scene.camera;
         let mut keep = vec![true; w * h];
         for e in &scene.edges {
@@ -415,4 +415,161 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
         assert!(flux.abs() < 0.001, "{name}: flux {flux}");
         assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
     }
+}
+
+/// Radius and turning-angle sweep of the edge pass against the brute-force
+/// integral over exact circular fillets (as
+/// `edge_layer_matches_a_brute_force_surface_integral`): prisms whose side
+/// edges turn by 30°, 60°, 90°, 120° and 150°, with fillets of 0.2, 1, 3
+/// and 8 px, under the paper's four lights. The prism's cap edges turn by
+/// 90°. Tolerances: total flux 0.5% and per-pixel relative RMSE 2% (3×3
+/// blurred for fillets under a pixel). Cycles' Bevel makes exact arcs only
+/// at 90°, so for the other angles this is the exact-arc reference we have.
+#[test]
+fn radius_and_angle_sweep_against_brute_force() {
+    use edgeflux::parts::{extrude, write_scene, SceneSpec};
+    use edgeflux::render::scene::build;
+    use edgeflux::shade::principled::Model;
+    use glam::Vec2;
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (320usize, 240usize);
+    let profile = |turn_deg: f32| -> Vec<Vec2> {
+        if turn_deg < 130.0 {
+            // A regular polygon turns by 360°/n at each corner.
+            let n = (360.0 / turn_deg).round() as usize;
+            edgeflux::parts::circle(Vec2::ZERO, 0.5, n)
+        } else {
+            // An isosceles triangle whose apex turns by turn_deg.
+            let apex = (180.0 - turn_deg).to_radians();
+            let half = apex / 2.0;
+            vec![
+                Vec2::new(0.0, 0.6),
+                Vec2::new(-0.9 * half.tan(), -0.3),
+                Vec2::new(0.9 * half.tan(), -0.3),
+            ]
+        }
+    };
+    let mut table = String::new();
+    let mut failures = Vec::new();
+    for turn in [30.0f32, 60.0, 90.0, 120.0, 150.0] {
+        for r_px in [0.2f64, 1.0, 3.0, 8.0] {
+            let mut spec = SceneSpec::new("prism", extrude(&profile(turn), &[], 0.8, 0.0));
+            spec.roughness = 0.35;
+            spec.view_direction = glam::Vec3::new(0.7, 0.5, 1.2);
+            // World size of a pixel at the part, for the camera write_scene
+            // places: distance = R / sin(fov/2) × 1.05, R the bounding radius.
+            let (lo, hi) = edgeflux::weld::bounds(&spec.mesh.positions).unwrap();
+            let distance = (hi - lo).length() as f64 / 2.0 / (spec.yfov as f64 / 2.0).sin() * 1.05;
+            let pixel = 2.0 * distance * (spec.yfov as f64 / 2.0).tan() / h as f64;
+            spec.node_extras = Some(serde_json::json!({ "edgeflux_radius": r_px * pixel }));
+            let raw = dir.path().join("prism.glb");
+            write_scene(&spec, &raw).unwrap();
+            let annotated = dir.path().join("prism.annotated.glb");
+            let options = edgeflux::AnnotateOptions {
+                angle_deg: 20.0,
+                ..Default::default()
+            };
+            edgeflux::annotate_file(
+                &raw,
+                &annotated,
+                &ReadOptions::default(),
+                &options,
+                &Default::default(),
+            )
+            .unwrap();
+            let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
+            let ro = RenderOptions {
+                width: w,
+                height: h,
+                quiet: true,
+                ..Default::default()
+            };
+            let frame = render(&loaded, &ro).unwrap();
+            let stored = edgeflux::stored::read_stored(&loaded.document)
+                .unwrap()
+                .unwrap();
+            let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+            let truth =
+                edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 20.0, 60.0);
+            let cam = &scene.camera;
+            // Leave out the trimmed stretches near vertices (the pass cuts
+            // fillets back there, the brute force does not), plus 2 px.
+            let trims = edgeflux::edge_pass::splat::trims(&scene.edges, scene.extent);
+            let mut keep = vec![true; w * h];
+            for (e, trim) in scene.edges.iter().zip(&trims) {
+                for (p, cut) in [(e.p0, trim[0]), (e.p1, trim[1])] {
+                    let (x, y, z) = cam.project(p).unwrap();
+                    let reach = 2.0 + (cut + 2.0 * e.radius) * cam.scale() / z;
+                    for py in 0..h {
+                        for px in 0..w {
+                            let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
+                            if dx * dx + dy * dy <= reach * reach {
+                                keep[py * w + px] = false;
+                            }
+                        }
+                    }
+                }
+            }
+            let grey = |i: usize| {
+                let p = frame.edge.radiance[i];
+                (p[0] + p[1] + p[2]) as f64
+            };
+            let blur = |img: &dyn Fn(usize) -> f64, i: usize| {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                let mut s = 0.0;
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let (xx, yy) = (
+                            (x + dx).clamp(0, w as i64 - 1),
+                            (y + dy).clamp(0, h as i64 - 1),
+                        );
+                        s += img(yy as usize * w + xx as usize);
+                    }
+                }
+                s / 9.0
+            };
+            let truth_at = |i: usize| truth[i];
+            let subpixel = r_px < 1.0;
+            let (mut so, mut st, mut se, mut n, mut peak) = (0.0, 0.0, 0.0, 0usize, 0.0f64);
+            for i in 0..w * h {
+                peak = peak.max(truth[i]);
+            }
+            for i in 0..w * h {
+                if !keep[i] {
+                    continue;
+                }
+                so += grey(i);
+                st += truth[i];
+                let (o, t) = if subpixel {
+                    (blur(&grey, i), blur(&truth_at, i))
+                } else {
+                    (grey(i), truth[i])
+                };
+                if truth[i] > 1e-3 * peak || grey(i) > 1e-3 * peak {
+                    se += (o - t).powi(2);
+                    n += 1;
+                }
+            }
+            if st <= 0.0 || n == 0 {
+                table.push_str(&format!(
+                    "  turn {turn:5.1}° r {r_px:3.1} px: no edge flux in view\n"
+                ));
+                continue;
+            }
+            let mean = st / n as f64;
+            let flux = so / st - 1.0;
+            let rmse = (se / n as f64).sqrt() / mean;
+            table.push_str(&format!(
+                "  turn {turn:5.1}° r {r_px:3.1} px: flux {flux:+.5} rmse{} {rmse:.4} over {n} px\n",
+                if subpixel { " (3×3)" } else { "" }
+            ));
+            if flux.abs() > 0.005 || rmse > 0.02 {
+                failures.push(format!(
+                    "turn {turn}° r {r_px} px: flux {flux:+.5} rmse {rmse:.4}"
+                ));
+            }
+        }
+    }
+    eprintln!("\nedge layer against the brute-force integral:\n{table}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -238,7 +238,15 @@ pub fn compare(ours: &Path, reference: &Path, options: &CompareOptions) -> Resul
             ),
         });
     }
-    let ours_rgb = our_channels.rgb(ours, layer.name())?;
+    // Ours is normally our multi-layer EXR; a plain EXR (a Cycles render of
+    // our own, as the equal-error benchmark makes) is read by its default
+    // layer.
+    let ours_rgb = match our_channels.rgb(ours, layer.name()) {
+        Err(_) if our_channels.rgb_layers().iter().any(|l| l.is_empty()) => {
+            our_channels.rgb(ours, "")?
+        }
+        other => other?,
+    };
     let ref_layer = if ref_channels.rgb_layers().iter().any(|l| l.is_empty()) {
         ""
     } else {

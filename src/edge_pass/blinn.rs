@@ -268,7 +268,8 @@ mod tests {
                         continue;
                     }
                     let ours = (cos_power_integral(k, lo, hi) - reference).abs() / reference;
-                    let paper = (paper_polynomial_integral(k, lo, hi) - reference).abs() / reference;
+                    let paper =
+                        (paper_polynomial_integral(k, lo, hi) - reference).abs() / reference;
                     ours_max = ours_max.max(ours);
                     paper_max = paper_max.max(paper);
                     paper_sum += paper;
@@ -287,6 +288,9 @@ mod tests {
             rows.join("\n")
         );
         assert!(worst_ours < 1e-9, "closed form {worst_ours}");
-        assert!(worst_paper > 100.0 * worst_ours, "the polynomial is the rougher one");
+        assert!(
+            worst_paper > 100.0 * worst_ours,
+            "the polynomial is the rougher one"
+        );
     }
 }

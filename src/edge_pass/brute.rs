@@ -10,8 +10,10 @@
 use crate::render::scene::Scene;
 use crate::shade::principled::Model;
 
-/// Grey (R + G + B) specular flux per pixel, `nt × nphi` elements per edge.
-pub fn specular_image(scene: &Scene, model: Model, nt: usize, nphi: usize) -> Vec<f64> {
+/// Grey (R + G + B) specular flux per pixel, with `along` elements per
+/// pixel of the edge's screen length and `across` per pixel of the
+/// fillet's screen width r θ (at least 4 each way).
+pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> Vec<f64> {
     let cam = &scene.camera;
     let (w, h) = (cam.width, cam.height);
     let mut img = vec![0.0f64; w * h];
@@ -24,6 +26,17 @@ pub fn specular_image(scene: &Scene, model: Model, nt: usize, nphi: usize) -> Ve
         let bis = normal(phi0 + half);
         let sign = if e.concave { -1.0 } else { 1.0 };
         let axis = e.p1 - e.p0;
+        let (Some(a), Some(b)) = (cam.project(e.p0), cam.project(e.p1)) else {
+            continue;
+        };
+        let len_px = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        let r_px = e.radius * cam.scale() / a.2.min(b.2);
+        let r_px = match cam.projection {
+            crate::render::scene::Projection::Orthographic { .. } => e.radius * cam.scale(),
+            _ => r_px,
+        };
+        let nt = ((len_px * along).ceil() as usize).max(4);
+        let nphi = ((r_px * (phi1 - phi0) * across).ceil() as usize).max(4);
         let dt = 1.0 / nt as f64;
         let dphi = (phi1 - phi0) / nphi as f64;
         for i in 0..nt {

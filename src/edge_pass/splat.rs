@@ -88,8 +88,10 @@ struct Splat {
     cut: f32,
 }
 
-/// Trims [at P0, at P1] of every edge.
-fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
+/// How far each edge's fillet is cut back from [P0, P1] (world units),
+/// where other fillets meet it at a vertex: the longest r' tan(θ'/2) /
+/// sin(angle) of the non-collinear edges there, at most half the edge.
+pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
     let q = |p: DVec3| {
         let s = 1e6 / extent;
         (
