@@ -530,10 +530,8 @@ fn radius_and_angle_sweep_against_brute_force() {
             };
             let truth_at = |i: usize| truth[i];
             let subpixel = r_px < 1.0;
-            let (mut so, mut st, mut se, mut n, mut peak) = (0.0, 0.0, 0.0, 0usize, 0.0f64);
-            for i in 0..w * h {
-                peak = peak.max(truth[i]);
-            }
+            let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
+            let peak = truth.iter().cloned().fold(0.0f64, f64::max);
             for i in 0..w * h {
                 if !keep[i] {
                     continue;
