@@ -5,7 +5,8 @@
 #     generated assemblies of 100k and 1M triangles (annotated first), at the
 #     default sampling (4×4, 16×16 at edges) and at a fast one (1×1, 4×4 at
 #     edges); Cycles on the same unbevelled scene at 1 and 16 samples per
-#     pixel (render time only, from plugins/blender/reference.py).
+#     pixel (render time with its BVH build, not the import, from
+#     plugins/blender/bench_cycles.py).
 #  B. The edge pass alone at 1920×1080 on assemblies with about 20k and
 #     200k feature edges.
 #  C. Equal error: for each comparison scene, the per-pixel relative RMSE of
@@ -35,11 +36,10 @@ assembly() {
   "$bin" fixtures "$work" --assembly "$n" >/dev/null
   "$bin" annotate -q "$work/assembly_$n.glb" -o "$work/assembly_${n}.annotated.glb"
 }
-cycles_face() { # scene spp → seconds
-  local out="$work/cycles_$(basename "$1" .glb)_$2"
-  "$EDGEFLUX_BPY_PYTHON" plugins/blender/reference.py "$1" --out "$out" --width 1920 --height 1080 \
-    --layers face --spp-face "$2" > "$out.log" 2>&1
-  python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["times"]["face"])' "$out/reference.json"
+cycles_face() { # scene → "seconds_at_1spp seconds_at_16spp"
+  "$EDGEFLUX_BPY_PYTHON" plugins/blender/bench_cycles.py "$1" --width 1920 --height 1080 --spp 1 --spp 16 2>/dev/null \
+    | sed -n 's/^EDGEFLUX-JSON //p' \
+    | python3 -c 'import json,sys; r=json.load(sys.stdin)["renders"]; print(r[0]["seconds"], r[1]["seconds"])'
 }
 
 if [[ " $parts " == *" A "* ]]; then
@@ -47,7 +47,7 @@ if [[ " $parts " == *" A "* ]]; then
   for n in 100000 1000000; do
     assembly "$n"
     scene="$work/assembly_${n}.annotated.glb"
-    c1=$(cycles_face "$scene" 1); c16=$(cycles_face "$scene" 16)
+    read -r c1 c16 < <(cycles_face "$scene")
     for mode in default fast; do
       flags=(); [ "$mode" = fast ] && flags=(--samples 1 --refine 4)
       read -r total faces edges < <("$bin" render "$scene" -o "$work/a.exr" --width 1920 --height 1080 "${flags[@]}" | times_of)

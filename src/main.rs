@@ -524,8 +524,10 @@ fn run_demo(out: &Path, quiet: bool) -> Result<(), Error> {
     );
     println!("wrote {}", scene.display());
     println!("wrote {}", annotated.display());
+    // The gear is dark polished metal: previews 1.5 stops up.
     let options = edgeflux::render::RenderOptions {
         png: Some(out.join("previews")),
+        exposure: 1.5,
         quiet,
         ..Default::default()
     };

@@ -163,7 +163,8 @@ def exclusion_mask(ref_dir):
 def noise_of(a_dir, b_dir):
     """Noise of one render, estimated from two with different seeds: the
     metrics of their difference divided by √2 (independent noise adds in
-    quadrature), over the covered pixels outside the exclusion mask. Also
+    quadrature), over the covered pixels outside the exclusion mask (for
+    the fillet layers; the face layer over all its covered pixels). Also
     sigma_flux, the standard deviation of the total flux, from the sum of
     squared pixel differences."""
     exclude = exclusion_mask(a_dir)
@@ -172,7 +173,9 @@ def noise_of(a_dir, b_dir):
         a = metrics.read_exr_rgb(os.path.join(a_dir, f"{layer}.exr"))
         b = metrics.read_exr_rgb(os.path.join(b_dir, f"{layer}.exr"))
         cov = metrics.covered(0.5 * (a + b))
-        mask = cov if exclude is None else (cov & ~exclude)
+        # As `edgeflux compare` measures: the masks (corners, approximate
+        # fillets) concern the fillets, so the face layer keeps every pixel.
+        mask = cov if (exclude is None or layer == "face") else (cov & ~exclude)
         m = metrics.compare(a, b, mask)
         sigma_flux = float(np.sqrt(np.sum((a[mask] - b[mask]) ** 2) / 2.0))
         out[layer] = {

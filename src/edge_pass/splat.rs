@@ -9,9 +9,12 @@
 //! with b = N((φ0 + φ1)/2) the bisector and θ = φ1 − φ0 (physics notes §1);
 //! the surface normal is N(φ) in both cases. The sweep is cut into slices
 //! no wider than 0.05 px on screen; a slice is walked along the edge in
-//! steps of at most half a pixel. At every step, for every light, the
-//! slice's flux per pixel of line length is S = (E r K) Q, with the light
-//! and view directions taken at the slice's own point: E the light's
+//! steps of at most half a pixel. At nodes along the edge (close enough
+//! that each light's half vector turns by at most 5% of the lobe's width
+//! between them, and at most 8 px apart; the steps interpolate between
+//! nodes), for every light, the slice's flux per pixel of line length is
+//! S = (E r K) Q, with the light and view directions taken at the slice's
+//! own point: E the light's
 //! irradiance, Q the φ-integral of [`super::response`], and
 //! K = |n_s·J m| / |T × V|, where J is
 //! the projection's Jacobian at the point, n_s the line's screen normal and
@@ -49,6 +52,12 @@ const SLICE_PX: f64 = 0.05;
 /// sub-lines a slice is drawn as.
 const SUBLINE_PX: f64 = 0.01;
 const MAX_SUBLINES: usize = 5;
+/// The fillet's light is computed at nodes along the edge, and the splat
+/// steps between interpolate it linearly: nodes at most LIGHT_PX apart on
+/// screen, and close enough that each light's half vector turns by at most
+/// LOBE_STEP × the lobe's width (α) from one node to the next.
+const LIGHT_PX: f64 = 8.0;
+const LOBE_STEP: f64 = 0.05;
 /// Longest step along a line, in pixels.
 const STEP_PX: f64 = 0.5;
 /// Edges meeting at a vertex within this angle of a straight line continue
@@ -74,6 +83,23 @@ pub struct EdgeBuffers {
     pub edge_id: Vec<u32>,
     /// Edges drawn (some part in view).
     pub drawn: usize,
+}
+
+/// The light of every slice at one point along an edge.
+struct SliceLight {
+    specular: Vec<[f64; 3]>,
+    diffuse: Vec<[f64; 3]>,
+    sub_weights: Vec<[f64; MAX_SUBLINES]>,
+}
+
+impl SliceLight {
+    fn new(slices: usize) -> Self {
+        SliceLight {
+            specular: vec![[0.0; 3]; slices],
+            diffuse: vec![[0.0; 3]; slices],
+            sub_weights: vec![[0.0; MAX_SUBLINES]; slices],
+        }
+    }
 }
 
 /// One pixel's share of one edge.
@@ -322,47 +348,30 @@ fn draw_edge(
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
     let mut pieces = Vec::new();
-    for j in 0..steps {
-        let t = ta + dt * (j as f64 + 0.5);
+    // The fillet's light at parameter t, for the slices marked in `need`:
+    // per slice, specular and diffuse flux per pixel of line length
+    // (without the factor r), and the sub-lines' weights. Lights are
+    // tested for shadow once per call, from the lit fillet point nearest
+    // the lobe's peak; each slice then uses the light and view directions
+    // at its own point (near a rim light L ≈ −V the half vector turns fast,
+    // so directions shared by the whole fillet misplace the highlight).
+    let sweep = super::integral::Sweep {
+        u: e.u,
+        w: e.w,
+        phi: [phi0, phi1],
+    };
+    let lighting_at = |t: f64, need: &[bool]| -> SliceLight {
+        let mut out = SliceLight::new(slices);
         let mid = point(phi0 + half, t);
         let view = cam.view_direction(mid);
-        let txv = t_dir.cross(view);
-        let txv_len = txv.length();
-        if txv_len < 1e-9 {
-            continue; // the edge points at the viewer: no length on screen
-        }
-        let c_mid = cam.to_camera(mid);
-        let jt = cam.project_vector(c_mid, t_dir);
-        let jt_len = (jt[0] * jt[0] + jt[1] * jt[1]).sqrt();
-        if jt_len <= 0.0 {
-            continue;
-        }
-        let n_s = [-jt[1] / jt_len, jt[0] / jt_len];
-        // Which slices the viewer sees (tested first: hidden stretches of
-        // an edge cost no lighting).
-        let slice_visible: Vec<bool> = (0..slices)
-            .map(|s| {
-                let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
-                cam.project(point(centre_phi, t))
-                    .is_some_and(|(sx, sy, depth)| visible(scene, faces, e, sx, sy, depth))
-            })
-            .collect();
-        let any_visible = slice_visible.iter().any(|&v| v);
-        // Per light: incident light and its visibility from the fillet.
         let mut lit = Vec::with_capacity(scene.lights.len());
-        let sweep = super::integral::Sweep {
-            u: e.u,
-            w: e.w,
-            phi: [phi0, phi1],
-        };
-        for light in scene.lights.iter().filter(|_| any_visible) {
+        for light in &scene.lights {
             let Some(inc) = light.incident(mid) else {
                 continue;
             };
             let Some((a, b)) = super::integral::visible_range(&sweep, inc.to_light, view) else {
                 continue;
             };
-            // Shadow ray from the lit, visible fillet point nearest the peak.
             let hv = (inc.to_light + view).normalize();
             let phi_h = hv.dot(e.w).atan2(hv.dot(e.u));
             let c = 0.5 * (a + b);
@@ -375,18 +384,13 @@ fn draw_edge(
             } else {
                 f64::INFINITY
             };
-            if bvh.occluded(origin, inc.to_light, reach, &e.faces) {
-                continue;
+            if !bvh.occluded(origin, inc.to_light, reach, &e.faces) {
+                lit.push(light);
             }
-            lit.push(light);
         }
-        // Per slice, with the light and view directions at the slice's own
-        // point (near a rim light L ≈ −V the half vector turns fast, so a
-        // direction shared by the whole fillet misplaces the highlight):
-        // specular and diffuse flux per pixel of line length, and where in
-        // the slice the highlight sits (its flux-weighted mean angle).
-        let mut specular = vec![[0.0f64; 3]; slices];
-        let mut diffuse = vec![[0.0f64; 3]; slices];
+        if lit.is_empty() {
+            return out;
+        }
         // The shading sweep at t: from the faces' shading normals there
         // (they vary along the edge beside a smooth-shaded face), mapped
         // onto the geometric sweep, dφ_geometric = jac dφ_shading.
@@ -406,15 +410,12 @@ fn draw_edge(
         } else {
             (bounds.clone(), 1.0)
         };
-        let mut sub_weights = vec![[0.0f64; MAX_SUBLINES]; slices];
-        let mut width = vec![0.0f64; slices];
-        for s in (0..slices).filter(|&s| slice_visible[s] && !lit.is_empty()) {
+        for s in (0..slices).filter(|&s| need[s]) {
             let x = point(0.5 * (bounds[s] + bounds[s + 1]), t);
             let v = cam.view_direction(x);
             let Some(k) = projection_factor(cam, x, t_dir, v) else {
                 continue;
             };
-            width[s] = e.radius * k * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], v);
             for light in &lit {
                 let Some(inc) = light.incident(x) else {
                     continue;
@@ -423,16 +424,17 @@ fn draw_edge(
                     slice_responses(su, sw, &shade_bounds[s..s + 2], inc.to_light, v, material)[0];
                 let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
                 for c in 0..3 {
-                    specular[s][c] += jac * k * inc.irradiance[c] * q.specular[c];
-                    diffuse[s][c] += jac * k * inc.irradiance[c] * q.diffuse[c];
+                    out.specular[s][c] += jac * k * inc.irradiance[c] * q.specular[c];
+                    out.diffuse[s][c] += jac * k * inc.irradiance[c] * q.diffuse[c];
                 }
                 // Where in the slice the highlight sits: the integrand at
                 // the sub-lines' angles.
                 let h = (inc.to_light + v).normalize();
-                for (k, wk) in sub_weights[s].iter_mut().enumerate().take(sublines) {
-                    let phi = bounds[s]
-                        + (bounds[s + 1] - bounds[s]) * (k as f64 + 0.5) / sublines as f64;
-                    let n = normal(phi);
+                for (k, wk) in out.sub_weights[s].iter_mut().enumerate().take(sublines) {
+                    let phi = shade_bounds[s]
+                        + (shade_bounds[s + 1] - shade_bounds[s]) * (k as f64 + 0.5)
+                            / sublines as f64;
+                    let n = phi.cos() * su + phi.sin() * sw;
                     let (nl, nv) = (n.dot(inc.to_light), n.dot(v));
                     let (_, sp) =
                         material
@@ -442,26 +444,142 @@ fn draw_edge(
                 }
             }
         }
-        for s in (0..slices).filter(|&s| slice_visible[s]) {
-            let spec = specular[s].map(|f| f * e.radius);
-            let diff = diffuse[s].map(|f| f * e.radius);
+        out
+    };
+
+    // Pass 1: per splat step, the screen frame and which slices are seen.
+    struct Step {
+        t: f64,
+        view: DVec3,
+        c_mid: DVec3,
+        n_s: [f64; 2],
+        visible: Vec<bool>,
+    }
+    let mut step_list = Vec::with_capacity(steps);
+    for j in 0..steps {
+        let t = ta + dt * (j as f64 + 0.5);
+        let mid = point(phi0 + half, t);
+        let view = cam.view_direction(mid);
+        if t_dir.cross(view).length() < 1e-9 {
+            continue; // the edge points at the viewer: no length on screen
+        }
+        let c_mid = cam.to_camera(mid);
+        let jt = cam.project_vector(c_mid, t_dir);
+        let jt_len = (jt[0] * jt[0] + jt[1] * jt[1]).sqrt();
+        if jt_len <= 0.0 {
+            continue;
+        }
+        let visible: Vec<bool> = (0..slices)
+            .map(|s| {
+                let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
+                cam.project(point(centre_phi, t))
+                    .is_some_and(|(sx, sy, depth)| visible(scene, faces, e, sx, sy, depth))
+            })
+            .collect();
+        step_list.push(Step {
+            t,
+            view,
+            c_mid,
+            n_s: [-jt[1] / jt_len, jt[0] / jt_len],
+            visible,
+        });
+    }
+    // Pass 2: the light at nodes every LIGHT_PX along the edge (cell
+    // centres), computed only for slices some nearby step sees; the steps
+    // interpolate it linearly.
+    // Node count: enough that between nodes every light's half vector
+    // turns by at most LOBE_STEP of the lobe's width (the light changes
+    // with the lobe's position on the fillet, not with screen distance).
+    let lobe_width = match material.model() {
+        crate::shade::principled::Model::Principled => material.alpha().max(0.02),
+        crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+    };
+    let half_vector = |light: &crate::render::scene::Light, t: f64| {
+        let x = point(phi0 + half, t);
+        light
+            .incident(x)
+            .and_then(|inc| (inc.to_light + cam.view_direction(x)).try_normalize())
+    };
+    let turn = scene
+        .lights
+        .iter()
+        .filter_map(|l| {
+            let (a, b) = (half_vector(l, ta)?, half_vector(l, tb)?);
+            Some(a.dot(b).clamp(-1.0, 1.0).acos())
+        })
+        .fold(0.0f64, f64::max);
+    let nodes = ((turn / (LOBE_STEP * lobe_width)).ceil() as usize)
+        .max((screen_len / LIGHT_PX).ceil() as usize)
+        .clamp(1, steps.max(1));
+    let node_t = |k: usize| ta + (tb - ta) * (k as f64 + 0.5) / nodes as f64;
+    let bracket = |t: f64| -> (usize, usize, f64) {
+        let x = ((t - ta) / (tb - ta) * nodes as f64 - 0.5).clamp(0.0, (nodes - 1) as f64);
+        let k0 = (x.floor() as usize).min(nodes - 1);
+        let k1 = (k0 + 1).min(nodes - 1);
+        (k0, k1, x - k0 as f64)
+    };
+    let mut need = vec![vec![false; slices]; nodes];
+    for st in &step_list {
+        let (k0, k1, _) = bracket(st.t);
+        for s in 0..slices {
+            if st.visible[s] {
+                need[k0][s] = true;
+                need[k1][s] = true;
+            }
+        }
+    }
+    let node_light: Vec<Option<SliceLight>> = (0..nodes)
+        .map(|k| {
+            need[k]
+                .iter()
+                .any(|&n| n)
+                .then(|| lighting_at(node_t(k), &need[k]))
+        })
+        .collect();
+
+    // Pass 3: splat every step.
+    for st in &step_list {
+        let (t, view, c_mid, n_s) = (st.t, st.view, st.c_mid, st.n_s);
+        let (k0, k1, f) = bracket(t);
+        let lights = match (&node_light[k0], &node_light[k1]) {
+            (Some(l0), Some(l1)) => Some((l0, l1)),
+            _ => None,
+        };
+        for (s, (l0, l1)) in (0..slices)
+            .filter(|&s| st.visible[s])
+            .filter_map(|s| lights.map(|l| (s, l)))
+        {
+            let mix3 = |a: [f64; 3], b: [f64; 3]| {
+                [0, 1, 2].map(|c| (a[c] * (1.0 - f) + b[c] * f) * e.radius)
+            };
+            let spec = mix3(l0.specular[s], l1.specular[s]);
+            let diff = mix3(l0.diffuse[s], l1.diffuse[s]);
+            let weights: Vec<f64> = (0..sublines)
+                .map(|k| l0.sub_weights[s][k] * (1.0 - f) + l1.sub_weights[s][k] * f)
+                .collect();
+            // The fillet's own coverage: its projected width at this step.
+            let xs = point(0.5 * (bounds[s] + bounds[s + 1]), t);
+            let vs = cam.view_direction(xs);
+            let width = projection_factor(cam, xs, t_dir, vs).map_or(0.0, |k| {
+                e.radius * k * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], vs)
+            });
             // The slice as `sublines` lines across its width: the specular
             // flux shared by the integrand's weights there, the diffuse
             // flux and the coverage evenly. A slice that straddles a pixel
             // boundary then splits its flux as the surface does.
-            let total_weight: f64 = sub_weights[s][..sublines].iter().sum();
+            let total_weight: f64 = weights.iter().sum();
             for k in 0..sublines {
                 let phi =
                     bounds[s] + (bounds[s + 1] - bounds[s]) * (k as f64 + 0.5) / sublines as f64;
                 let share = if total_weight > 0.0 {
-                    sub_weights[s][k] / total_weight
+                    weights[k] / total_weight
                 } else {
                     1.0 / sublines as f64
                 };
                 let even = 1.0 / sublines as f64;
-                let spec = spec.map(|f| f * share);
-                let diff = diff.map(|f| f * even);
-                let area = width[s] * even;
+                let spec = spec.map(|v| v * share);
+                let diff = diff.map(|v| v * even);
+                let area = width * even;
                 if area <= 0.0 && spec.iter().chain(&diff).all(|&v| v <= 0.0) {
                     continue;
                 }
