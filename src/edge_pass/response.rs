@@ -57,7 +57,7 @@ impl SliceResponse {
     }
 }
 
-/// Q for each slice [bounds[i], bounds[i+1]] of the sweep (`u`, `w` the
+/// Q for each slice `[bounds[i], bounds[i + 1]]` of the sweep (`u`, `w` the
 /// edge frame), for unit `l` (to the light) and `v` (to the viewer).
 pub fn slice_responses(
     u: DVec3,
