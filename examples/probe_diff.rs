@@ -19,22 +19,7 @@ fn main() {
         .unwrap();
     let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
     let truth = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
-    let cam = &scene.camera;
-    let mut keep = vec![true; w * h];
-    for e in &scene.edges {
-        for p in [e.p0, e.p1] {
-            let (x, y, z) = cam.project(p).unwrap();
-            let reach = 2.0 + 2.0 * e.radius * cam.scale() / z;
-            for py in 0..h {
-                for px in 0..w {
-                    let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
-                    if dx * dx + dy * dy <= reach * reach {
-                        keep[py * w + px] = false;
-                    }
-                }
-            }
-        }
-    }
+    let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
     let mut d: Vec<(f64, usize)> = (0..w * h)
         .filter(|&i| keep[i])
         .map(|i| {

@@ -373,22 +373,7 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
         let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
         let truth =
             edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
-        let cam = &scene.camera;
-        let mut keep = vec![true; w * h];
-        for e in &scene.edges {
-            for p in [e.p0, e.p1] {
-                let (x, y, z) = cam.project(p).unwrap();
-                let reach = 2.0 + 2.0 * e.radius * cam.scale() / z;
-                for py in 0..h {
-                    for px in 0..w {
-                        let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
-                        if dx * dx + dy * dy <= reach * reach {
-                            keep[py * w + px] = false;
-                        }
-                    }
-                }
-            }
-        }
+        let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
         let ours: Vec<f64> = frame
             .edge
             .radiance
@@ -491,25 +476,7 @@ fn radius_and_angle_sweep_against_brute_force() {
             let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
             let truth =
                 edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 20.0, 60.0);
-            let cam = &scene.camera;
-            // Leave out the trimmed stretches near vertices (the pass cuts
-            // fillets back there, the brute force does not), plus 2 px.
-            let trims = edgeflux::edge_pass::splat::trims(&scene.edges, scene.extent);
-            let mut keep = vec![true; w * h];
-            for (e, trim) in scene.edges.iter().zip(&trims) {
-                for (p, cut) in [(e.p0, trim[0]), (e.p1, trim[1])] {
-                    let (x, y, z) = cam.project(p).unwrap();
-                    let reach = 2.0 + (cut + 2.0 * e.radius) * cam.scale() / z;
-                    for py in 0..h {
-                        for px in 0..w {
-                            let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
-                            if dx * dx + dy * dy <= reach * reach {
-                                keep[py * w + px] = false;
-                            }
-                        }
-                    }
-                }
-            }
+            let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
             let grey = |i: usize| {
                 let p = frame.edge.radiance[i];
                 (p[0] + p[1] + p[2]) as f64

@@ -95,3 +95,39 @@ pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> V
     }
     img
 }
+
+/// The pixels a comparison with [`specular_image`] keeps: all but those
+/// within 2 px of the stretches the edge pass trims off near vertices
+/// (trim + 2 r from each endpoint, projected), where the brute force,
+/// which does not trim, is not the truth.
+pub fn away_from_corners(scene: &Scene) -> Vec<bool> {
+    let cam = &scene.camera;
+    let (w, h) = (cam.width, cam.height);
+    let trims = super::splat::trims(&scene.edges, scene.extent);
+    let mut keep = vec![true; w * h];
+    for (e, trim) in scene.edges.iter().zip(&trims) {
+        for (p, cut) in [(e.p0, trim[0]), (e.p1, trim[1])] {
+            let Some((x, y, z)) = cam.project(p) else {
+                continue;
+            };
+            let reach = 2.0 + (cut + 2.0 * e.radius) * cam.scale() / z;
+            let (x0, x1) = (
+                (x - reach).floor().max(0.0) as usize,
+                ((x + reach).ceil() as usize).min(w),
+            );
+            let (y0, y1) = (
+                (y - reach).floor().max(0.0) as usize,
+                ((y + reach).ceil() as usize).min(h),
+            );
+            for py in y0..y1 {
+                for px in x0..x1 {
+                    let (dx, dy) = (px as f64 + 0.5 - x, py as f64 + 0.5 - y);
+                    if dx * dx + dy * dy <= reach * reach {
+                        keep[py * w + px] = false;
+                    }
+                }
+            }
+        }
+    }
+    keep
+}

@@ -59,6 +59,26 @@ pub fn visible_range(sweep: &Sweep, l: DVec3, v: DVec3) -> Option<(f64, f64)> {
     facing(a, b, phi_v)
 }
 
+/// Quadrature breakpoints over [a, b] for a lobe peaked at `peak` with
+/// width `width` in φ: a, b, the peak and peak ± width·(1, 2, 4, …), the
+/// ones inside (a, b), unsorted.
+pub fn peak_cuts(a: f64, b: f64, peak: f64, width: f64) -> Vec<f64> {
+    let mut cuts = vec![a, b];
+    let mut step = 0.0;
+    for k in 0..40 {
+        for p in [peak - step, peak + step] {
+            if p > a && p < b {
+                cuts.push(p);
+            }
+        }
+        step = width * (1u64 << k) as f64;
+        if peak - step <= a && peak + step >= b {
+            break;
+        }
+    }
+    cuts
+}
+
 fn nodes() -> &'static [(f64, f64)] {
     static NODES: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
     NODES.get_or_init(|| ggx::gauss_legendre(16))
@@ -111,19 +131,7 @@ pub fn lobe_integral(sweep: &Sweep, l: DVec3, v: DVec3, lobe: &Lobe) -> f64 {
     let width = lobe.alpha.max(1e-4) / len_h.max(1e-9);
     // Breakpoints: the peak (moved next to [a, b]) and geometric steps out.
     let peak = phi_h + (2.0 * PI) * ((0.5 * (a + b) - phi_h) / (2.0 * PI)).round();
-    let mut cuts = vec![a, b];
-    let mut step = 0.0;
-    for k in 0..40 {
-        for p in [peak - step, peak + step] {
-            if p > a && p < b {
-                cuts.push(p);
-            }
-        }
-        step = width * (1u64 << k) as f64;
-        if peak - step <= a && peak + step >= b {
-            break;
-        }
-    }
+    let mut cuts = peak_cuts(a, b, peak, width);
     // N·V = |V⊥| cos(φ − φ_V) crosses each kink at φ_V ± acos(kink/|V⊥|).
     let (phi_v, len_v) = across(sweep, v);
     let centre_v = phi_v + (2.0 * PI) * ((0.5 * (a + b) - phi_v) / (2.0 * PI)).round();

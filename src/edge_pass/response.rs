@@ -90,19 +90,7 @@ pub fn slice_responses(
         Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
     } / len_h.max(1e-9);
     // Breakpoints over [a, b]: the peak and geometric steps out from it.
-    let mut cuts = vec![a, b];
-    let mut step = 0.0;
-    for k in 0..40 {
-        for p in [peak - step, peak + step] {
-            if p > a && p < b {
-                cuts.push(p);
-            }
-        }
-        step = width * (1u64 << k) as f64;
-        if peak - step <= a && peak + step >= b {
-            break;
-        }
-    }
+    let mut cuts = super::integral::peak_cuts(a, b, peak, width);
     // Table kinks of N·V within four lobe widths of the peak: only nodes
     // inside the range N·V takes there need their crossing solved.
     let (phi_v, len_v) = across(u, w, v);

@@ -68,12 +68,22 @@ pub fn write_exr(
     );
     let tmp = temp_path(file);
     let result = Image::from_layer(layer).write().to_file(&tmp);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
+    finish_atomic(file, &tmp, result)
+}
+
+/// Rename the finished temporary `tmp` onto `file`, or remove it when
+/// writing it failed.
+fn finish_atomic<E: std::fmt::Display>(
+    file: &Path,
+    tmp: &Path,
+    written: std::result::Result<(), E>,
+) -> Result<()> {
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(tmp);
         return Err(write_error(file, e));
     }
-    std::fs::rename(&tmp, file).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
+    std::fs::rename(tmp, file).map_err(|source| {
+        let _ = std::fs::remove_file(tmp);
         Error::Write {
             file: file.to_path_buf(),
             source,
@@ -105,17 +115,7 @@ pub fn preview(width: usize, height: usize, rgb: &[[f32; 3]], exposure: f64) -> 
 pub fn save_png(file: &Path, img: &image::RgbImage) -> Result<()> {
     let tmp = temp_path(file);
     let result = img.save_with_format(&tmp, image::ImageFormat::Png);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(write_error(file, e));
-    }
-    std::fs::rename(&tmp, file).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::Write {
-            file: file.to_path_buf(),
-            source,
-        }
-    })
+    finish_atomic(file, &tmp, result)
 }
 
 /// Images side by side on a dark grey ground, 8 pixels apart.
