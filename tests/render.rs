@@ -28,7 +28,7 @@ const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[
         "hex_prism",
         "face",
         "rel_rmse",
-        "about ten pixels where a highlight 40× the image mean meets the silhouette",
+        "the committed 1024-spp reference's light-selection noise (√(3/N) = 5.4%) at a highlight 60× the mean on the silhouette; a fresh 8192-spp Cycles render agrees with ours there",
     ),
     (
         "spot_dielectric",
