@@ -343,6 +343,35 @@ fn nothing_in_view_is_a_warning() {
     let _ = CameraChoice::First;
 }
 
+/// Render an annotated file at w × h, and its brute-force edge layer with
+/// `along` × `across` elements per pixel; with the pixels away from corners.
+fn render_with_brute_force(
+    file: &std::path::Path,
+    w: usize,
+    h: usize,
+    along: f64,
+    across: f64,
+) -> (edgeflux::render::Frame, Vec<f64>, Vec<bool>) {
+    use edgeflux::render::scene::build;
+    use edgeflux::shade::principled::Model;
+    let loaded = edgeflux::load(file, &ReadOptions::default()).unwrap();
+    let options = RenderOptions {
+        width: w,
+        height: h,
+        quiet: true,
+        ..Default::default()
+    };
+    let frame = render(&loaded, &options).unwrap();
+    let stored = edgeflux::stored::read_stored(&loaded.document)
+        .unwrap()
+        .expect("an annotated file");
+    let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    let truth =
+        edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, along, across);
+    let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
+    (frame, truth, keep)
+}
+
 /// The edge layer against a brute-force integral over the fillet surfaces
 /// ([`edgeflux::edge_pass::brute`]: every element shaded at its own
 /// position and splatted by its projected area), on convex boxes where
@@ -355,25 +384,9 @@ fn nothing_in_view_is_a_warning() {
 /// refined.
 #[test]
 fn edge_layer_matches_a_brute_force_surface_integral() {
-    use edgeflux::render::scene::build;
-    use edgeflux::shade::principled::Model;
     for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
         let file = fixture(&format!("comparison/{name}.glb"));
-        let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
-        let options = RenderOptions {
-            width: w,
-            height: h,
-            quiet: true,
-            ..Default::default()
-        };
-        let frame = render(&loaded, &options).unwrap();
-        let stored = edgeflux::stored::read_stored(&loaded.document)
-            .unwrap()
-            .unwrap();
-        let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
-        let truth =
-            edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
-        let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
+        let (frame, truth, keep) = render_with_brute_force(&file, w, h, 40.0, 100.0);
         let ours: Vec<f64> = frame
             .edge
             .radiance
@@ -413,8 +426,6 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
 #[test]
 fn radius_and_angle_sweep_against_brute_force() {
     use edgeflux::parts::{extrude, write_scene, SceneSpec};
-    use edgeflux::render::scene::build;
-    use edgeflux::shade::principled::Model;
     use glam::Vec2;
     let dir = tempfile::tempdir().unwrap();
     let (w, h) = (320usize, 240usize);
@@ -462,21 +473,7 @@ fn radius_and_angle_sweep_against_brute_force() {
                 &Default::default(),
             )
             .unwrap();
-            let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
-            let ro = RenderOptions {
-                width: w,
-                height: h,
-                quiet: true,
-                ..Default::default()
-            };
-            let frame = render(&loaded, &ro).unwrap();
-            let stored = edgeflux::stored::read_stored(&loaded.document)
-                .unwrap()
-                .unwrap();
-            let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
-            let truth =
-                edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 20.0, 60.0);
-            let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
+            let (frame, truth, keep) = render_with_brute_force(&annotated, w, h, 20.0, 60.0);
             let grey = |i: usize| {
                 let p = frame.edge.radiance[i];
                 (p[0] + p[1] + p[2]) as f64
