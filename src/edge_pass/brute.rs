@@ -7,8 +7,9 @@
 //! trims, so it is the truth only for what a test frames: fillets of a
 //! convex part away from its corners.
 
-use crate::render::scene::Scene;
+use crate::render::scene::{Scene, WorldEdge};
 use crate::shade::principled::Model;
+use glam::DVec3;
 
 /// Grey (R + G + B) specular flux per pixel, with `along` elements per
 /// pixel of the edge's screen length and `across` per pixel of the
@@ -43,9 +44,12 @@ pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> V
             let t = (i as f64 + 0.5) * dt;
             for j in 0..nphi {
                 let phi = phi0 + (j as f64 + 0.5) * dphi;
-                let n = normal(phi);
+                let g = normal(phi);
                 let x =
-                    e.p0 + axis * t - sign * bis * (e.radius / half.cos()) + sign * e.radius * n;
+                    e.p0 + axis * t - sign * bis * (e.radius / half.cos()) + sign * e.radius * g;
+                // The shading normal: the same fraction of the turn from the
+                // faces' shading normals at t (equal to g between flat faces).
+                let n = shading_sweep(e, t, (phi - phi0) / (phi1 - phi0)).unwrap_or(g);
                 let Some((sx, sy, _)) = cam.project(x) else {
                     continue;
                 };
@@ -94,6 +98,18 @@ pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> V
         }
     }
     img
+}
+
+/// The fillet's shading normal at edge position `t` and a fraction `u` of
+/// the turn: `u` of the way from n_A(t) to n_B(t) on their great circle,
+/// where n_A, n_B are the faces' shading normals interpolated along the edge
+/// (as the edge pass sweeps them).
+fn shading_sweep(e: &WorldEdge, t: f64, u: f64) -> Option<DVec3> {
+    let su = (e.shading[0][0] * (1.0 - t) + e.shading[1][0] * t).try_normalize()?;
+    let sb = (e.shading[0][1] * (1.0 - t) + e.shading[1][1] * t).try_normalize()?;
+    let sw = (sb - sb.dot(su) * su).try_normalize()?;
+    let theta = sb.dot(sw).atan2(sb.dot(su));
+    Some((u * theta).cos() * su + (u * theta).sin() * sw)
 }
 
 /// The pixels a comparison with [`specular_image`] keeps: all but those

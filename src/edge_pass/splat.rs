@@ -54,8 +54,10 @@ const SUBLINE_PX: f64 = 0.01;
 const MAX_SUBLINES: usize = 5;
 /// The fillet's light is computed at nodes along the edge, and the splat
 /// steps between interpolate it linearly: nodes at most LIGHT_PX apart on
-/// screen, and close enough that each light's half vector turns by at most
-/// LOBE_STEP × the lobe's width (α) from one node to the next.
+/// screen, and close enough that each light's half vector, relative to the
+/// shading sweep (which turns along the edge beside a smooth-shaded face),
+/// turns by at most LOBE_STEP × the lobe's width (α) from one node to the
+/// next.
 const LIGHT_PX: f64 = 8.0;
 const LOBE_STEP: f64 = 0.05;
 /// Longest step along a line, in pixels.
@@ -487,9 +489,10 @@ fn draw_edge(
     // Pass 2: the light at nodes every LIGHT_PX along the edge (cell
     // centres), computed only for slices some nearby step sees; the steps
     // interpolate it linearly.
-    // Node count: enough that between nodes every light's half vector
-    // turns by at most LOBE_STEP of the lobe's width (the light changes
-    // with the lobe's position on the fillet, not with screen distance).
+    // Node count: enough that between nodes every light's half vector,
+    // relative to the shading sweep, turns by at most LOBE_STEP of the
+    // lobe's width (the light changes with the lobe's position on the
+    // fillet, not with screen distance).
     let lobe_width = match material.model() {
         crate::shade::principled::Model::Principled => material.alpha().max(0.02),
         crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
@@ -508,6 +511,16 @@ fn draw_edge(
             Some(a.dot(b).clamp(-1.0, 1.0).acos())
         })
         .fold(0.0f64, f64::max);
+    // Beside a smooth-shaded face the shading sweep itself turns along the
+    // edge, and the highlight moves across the fillet with it: that turn
+    // adds to the half vector's.
+    let sweep_turn = (0..2)
+        .map(|side| {
+            let (a, b) = (e.shading[0][side], e.shading[1][side]);
+            a.dot(b).clamp(-1.0, 1.0).acos()
+        })
+        .fold(0.0f64, f64::max);
+    let turn = turn + sweep_turn;
     let nodes = ((turn / (LOBE_STEP * lobe_width)).ceil() as usize)
         .max((screen_len / LIGHT_PX).ceil() as usize)
         .clamp(1, steps.max(1));
