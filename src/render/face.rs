@@ -29,6 +29,8 @@ use super::bvh::Bvh;
 use super::scene::{Projection, Scene};
 use crate::shade::principled::Prepared;
 
+use super::coverage::{self, CoverTri, HalfPlane};
+
 /// Pixels per side of a raster tile.
 const TILE: usize = 16;
 
@@ -144,6 +146,35 @@ impl ScreenTri {
             }
         }
         true
+    }
+
+    /// The triangle's edges and depth key in the coordinates of pixel
+    /// (px, py), for exact coverage. The key is the barycentric blend of
+    /// the corners' keys, Σ w_i(x, y) k_i / area with w_i the edge
+    /// functions, which is affine.
+    fn cover(&self, px: f64, py: f64) -> CoverTri {
+        let [a, b, c] = self.xy.map(|p| [p[0] - px, p[1] - py]);
+        let edge = |p: [f64; 2], q: [f64; 2]| {
+            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+            HalfPlane {
+                a: -dy,
+                b: dx,
+                c: dy * p[0] - dx * p[1],
+            }
+        };
+        let edges = [edge(b, c), edge(c, a), edge(a, b)];
+        let blend = |f: fn(&HalfPlane) -> f64| {
+            (0..3).map(|i| f(&edges[i]) * self.key[i]).sum::<f64>() * self.inv_area
+        };
+        CoverTri {
+            edges,
+            key: HalfPlane {
+                a: blend(|h| h.a),
+                b: blend(|h| h.b),
+                c: blend(|h| h.c),
+            },
+            id: self.id,
+        }
     }
 
     /// The depth key at (x, y) if the point is inside.
@@ -265,6 +296,10 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
         .collect()
 }
 
+/// A sample's shading, triangle and depth key, or None where it sees
+/// nothing.
+type ShadedSample = Option<(Shaded, u32, f64)>;
+
 /// One shaded sample.
 #[derive(Clone)]
 struct Shaded {
@@ -276,6 +311,21 @@ struct Shaded {
 
 /// Shade triangle `tri` where the ray through (x, y) meets it.
 fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f64) -> Shaded {
+    shade_lit(scene, bvh, prepared, tri, x, y, None)
+}
+
+/// [`shade`], with the lights that reach the point known (`known_lit`, bit
+/// i for light i, as [`Shaded::lit`]) when every base sample of the pixel
+/// agreed: then only lights past the 64th cast a shadow ray.
+fn shade_lit(
+    scene: &Scene,
+    bvh: &Bvh,
+    prepared: &[Prepared],
+    tri: u32,
+    x: f64,
+    y: f64,
+    known_lit: Option<u64>,
+) -> Shaded {
     let cam = &scene.camera;
     let (o, d) = cam.ray(x, y);
     let [ia, ib, ic] = scene.triangles[tri as usize];
@@ -336,7 +386,11 @@ fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f
         } else {
             f64::INFINITY
         };
-        if bvh.occluded(origin, l, reach, &[tri]) {
+        let occluded = match known_lit {
+            Some(mask) if i < 64 => mask & (1 << i) == 0,
+            _ => bvh.occluded(origin, l, reach, &[tri]),
+        };
+        if occluded {
             continue;
         }
         if i < 64 {
@@ -353,6 +407,183 @@ fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f
         lit,
         normal: n,
     }
+}
+
+/// Relative spread of one triangle's shading over a pixel's base samples
+/// above which its mean there is not trusted: the pixel is shaded at every
+/// fine sample instead. Stratified samples integrate a smooth gradient
+/// well, but a sharp glossy highlight that peaks or ends inside the pixel,
+/// sampled by the few base samples on one side of a geometry edge, is off
+/// by a few percent.
+const STEEP_SPREAD: f64 = 0.1;
+
+/// Whether the shading of one triangle changes by more than STEEP_SPREAD
+/// of its mean over a pixel's base samples.
+fn steep(shaded: &[ShadedSample]) -> bool {
+    let mut groups: Vec<(u32, f64, f64, f64, usize)> = Vec::new();
+    for (s, id, _) in shaded.iter().flatten() {
+        let y = s.rgb[0] + s.rgb[1] + s.rgb[2];
+        match groups.iter_mut().find(|g| g.0 == *id) {
+            Some(g) => {
+                g.1 = g.1.min(y);
+                g.2 = g.2.max(y);
+                g.3 += y;
+                g.4 += 1;
+            }
+            None => groups.push((*id, y, y, y, 1)),
+        }
+    }
+    groups
+        .iter()
+        .any(|g| g.4 > 1 && g.2 - g.1 > STEEP_SPREAD * (g.3 / g.4 as f64))
+}
+
+/// One pixel's face-pass outputs.
+struct PixelOut {
+    radiance: [f32; 3],
+    coverage: f32,
+    depth: f32,
+    normal: [f32; 3],
+    face_id: u32,
+}
+
+/// A pixel crossed by geometry edges or a shadow boundary, with exact
+/// coverage ([`coverage::visible_parts`]): each visible triangle's area
+/// times its mean shading over the samples that see it. The samples are
+/// `base` (shaded base samples) when given, else the n1 × n1 fine samples,
+/// shaded here (a shadow boundary). A triangle that no sample sees is
+/// shaded at the centroid of its visible part. None when the pixel has too
+/// many triangles to solve exactly.
+#[allow(clippy::too_many_arguments)]
+fn exact_pixel(
+    scene: &Scene,
+    bvh: &Bvh,
+    prepared: &[Prepared],
+    screen: &[ScreenTri],
+    bin: &[u32],
+    px: usize,
+    py: usize,
+    base: Option<&[ShadedSample]>,
+    n1: usize,
+    known_lit: Option<u64>,
+) -> Option<PixelOut> {
+    let (fx, fy) = (px as f64, py as f64);
+    let covers: Vec<CoverTri> = bin
+        .iter()
+        .map(|&t| screen[t as usize].cover(fx, fy))
+        .collect();
+    let parts = coverage::visible_parts(&covers)?;
+    let fine;
+    let samples: &[ShadedSample] = match base {
+        Some(b) => b,
+        None => {
+            let (raster, _) = raster_pixel(screen, bin, px, py, n1);
+            fine = raster
+                .iter()
+                .enumerate()
+                .map(|(k, &(id, key))| {
+                    (id != u32::MAX).then(|| {
+                        let (x, y) = sample_position(px, py, k, n1);
+                        (
+                            shade_lit(scene, bvh, prepared, id, x, y, known_lit),
+                            id,
+                            key,
+                        )
+                    })
+                })
+                .collect::<Vec<_>>();
+            &fine
+        }
+    };
+    // Per triangle id: visible area, area-weighted centroid, and the sum
+    // and count of its samples' shading.
+    struct Part {
+        id: u32,
+        area: f64,
+        centroid: [f64; 2],
+        key: f64,
+        rgb: [f64; 3],
+        normal: DVec3,
+        count: usize,
+        nearest: f64,
+    }
+    let mut by_id: Vec<Part> = Vec::new();
+    for v in &parts {
+        let id = covers[v.index].id;
+        let key = covers[v.index].key;
+        let key_at = key.a * v.centroid[0] + key.b * v.centroid[1] + key.c;
+        match by_id.iter_mut().find(|p| p.id == id) {
+            Some(p) => {
+                let total = p.area + v.area;
+                for i in 0..2 {
+                    p.centroid[i] = (p.centroid[i] * p.area + v.centroid[i] * v.area) / total;
+                }
+                p.area = total;
+                p.key = p.key.max(key_at);
+            }
+            None => by_id.push(Part {
+                id,
+                area: v.area,
+                centroid: v.centroid,
+                key: key_at,
+                rgb: [0.0; 3],
+                normal: DVec3::ZERO,
+                count: 0,
+                nearest: f64::INFINITY,
+            }),
+        }
+    }
+    let projection = scene.camera.projection;
+    for (s, id, key) in samples.iter().flatten() {
+        if let Some(p) = by_id.iter_mut().find(|p| p.id == *id) {
+            for c in 0..3 {
+                p.rgb[c] += s.rgb[c];
+            }
+            p.normal += s.normal;
+            p.count += 1;
+            p.nearest = p.nearest.min(depth_of_key(projection, *key));
+        }
+    }
+    let (mut rgb, mut normal, mut covered) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
+    let (mut depth, mut face_id, mut largest) = (f64::INFINITY, 0u32, 0.0f64);
+    for p in &mut by_id {
+        if p.count == 0 {
+            let (x, y) = (fx + p.centroid[0], fy + p.centroid[1]);
+            let s = shade(scene, bvh, prepared, p.id, x, y);
+            p.rgb = s.rgb;
+            p.normal = s.normal;
+            p.count = 1;
+            p.nearest = depth_of_key(projection, p.key);
+        }
+        let k = p.count as f64;
+        for c in 0..3 {
+            rgb[c] += p.area * p.rgb[c] / k;
+        }
+        normal += p.area * p.normal / k;
+        covered += p.area;
+        depth = depth.min(p.nearest);
+        if p.area > largest {
+            largest = p.area;
+            face_id = p.id + 1;
+        }
+    }
+    if by_id.is_empty() {
+        return Some(PixelOut {
+            radiance: [0.0; 3],
+            coverage: 0.0,
+            depth: f32::INFINITY,
+            normal: [0.0; 3],
+            face_id: 0,
+        });
+    }
+    let nm = normal.try_normalize().unwrap_or(DVec3::ZERO);
+    Some(PixelOut {
+        radiance: rgb.map(|v| v as f32),
+        coverage: covered.min(1.0) as f32,
+        depth: depth as f32,
+        normal: [nm.x as f32, nm.y as f32, nm.z as f32],
+        face_id,
+    })
 }
 
 /// Rasterise `tris` (indices into `screen`) at the n × n samples of pixel
@@ -559,6 +790,37 @@ pub fn render_faces(
                     let mut n = n0;
                     let lit: Vec<u64> = shaded.iter().flatten().map(|s| s.0.lit).collect();
                     let shadow_mixed = lit.iter().any(|&m| m != lit[0]);
+                    let steep_pixel = steep(&shaded);
+                    if (mixed || shadow_mixed || steep_pixel) && n1 > n0 {
+                        // Exact coverage where it can be solved: each
+                        // triangle's visible area of the pixel in closed
+                        // form, times its mean shading over the samples
+                        // that see it (the fine ones at a shadow boundary).
+                        if let Some(parts) = exact_pixel(
+                            scene,
+                            bvh,
+                            prepared,
+                            &screen,
+                            bin,
+                            px,
+                            py,
+                            if shadow_mixed || steep_pixel {
+                                None
+                            } else {
+                                Some(&shaded)
+                            },
+                            n1,
+                            (!shadow_mixed).then(|| lit.first().copied().unwrap_or(0)),
+                        ) {
+                            r.refined += 1;
+                            r.radiance[local] = parts.radiance;
+                            r.coverage[local] = parts.coverage;
+                            r.depth[local] = parts.depth;
+                            r.normal[local] = parts.normal;
+                            r.face_id[local] = parts.face_id;
+                            continue;
+                        }
+                    }
                     if shadow_mixed && n1 > n0 {
                         // A shadow boundary: shade every fine sample.
                         let (fine, _) = raster_pixel(&screen, bin, px, py, n1);

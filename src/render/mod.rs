@@ -8,6 +8,7 @@
 //! [`output`]: a multi-layer EXR and PNG previews.
 
 pub mod bvh;
+pub mod coverage;
 pub mod face;
 pub mod output;
 pub mod scene;
