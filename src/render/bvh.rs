@@ -1,12 +1,19 @@
 //! A bounding-volume hierarchy over the scene's triangles, for shadow rays
-//! (any-hit queries). Built by splitting at the object median along the
-//! longest axis of the centroids' bounds, down to leaves of at most four
-//! triangles; the structure depends only on the input, so renders are
-//! repeatable whatever the thread count.
+//! (any-hit queries). Built top-down with the surface area heuristic over
+//! SAH_BINS bins of the centroids along the longest axis (cost of a split:
+//! A_left·N_left + A_right·N_right, MacDonald and Booth 1990), falling back
+//! to the object median when no split beats a leaf, down to leaves of at
+//! most four triangles. The structure depends only on the input, so renders
+//! are repeatable whatever the thread count.
 
 use glam::{DVec3, Vec3};
 
 const LEAF_SIZE: usize = 4;
+/// Candidate split planes per node: SAH_BINS − 1 between equal bins.
+const SAH_BINS: usize = 16;
+/// Deepest a traversal stack goes; a build deeper than this splits at the
+/// median instead, which halves the count at every level.
+const MAX_DEPTH: usize = 48;
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
@@ -49,8 +56,8 @@ impl Bvh {
             count: 0,
             right: 0,
         });
-        let mut stack = vec![(0usize, 0usize, n)];
-        while let Some((node, start, end)) = stack.pop() {
+        let mut stack = vec![(0usize, 0usize, n, 0usize)];
+        while let Some((node, start, end, depth)) = stack.pop() {
             let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
             let (mut clo, mut chi) = (lo, hi);
             for &i in &order[start..end] {
@@ -76,12 +83,44 @@ impl Bvh {
             } else {
                 2
             };
-            let mid = start + (end - start) / 2;
-            order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-                centroids[a as usize][axis]
-                    .total_cmp(&centroids[b as usize][axis])
-                    .then(a.cmp(&b))
-            });
+            let sah = if depth < MAX_DEPTH {
+                sah_split(
+                    &order[start..end],
+                    &centroids,
+                    &tri,
+                    axis,
+                    clo[axis],
+                    extent[axis],
+                )
+            } else {
+                None
+            };
+            let mid = match sah {
+                Some(bin) => {
+                    // Partition by bin, keeping each side's order stable so
+                    // the build is deterministic.
+                    let scale = SAH_BINS as f32 / extent[axis];
+                    let bin_of = |i: u32| {
+                        (((centroids[i as usize][axis] - clo[axis]) * scale) as usize)
+                            .min(SAH_BINS - 1)
+                    };
+                    let (left, right): (Vec<u32>, Vec<u32>) =
+                        order[start..end].iter().partition(|&&i| bin_of(i) <= bin);
+                    let mid = start + left.len();
+                    order[start..mid].copy_from_slice(&left);
+                    order[mid..end].copy_from_slice(&right);
+                    mid
+                }
+                None => {
+                    let mid = start + (end - start) / 2;
+                    order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+                        centroids[a as usize][axis]
+                            .total_cmp(&centroids[b as usize][axis])
+                            .then(a.cmp(&b))
+                    });
+                    mid
+                }
+            };
             let left = nodes.len();
             nodes.push(nodes[node]);
             let right = nodes.len();
@@ -89,8 +128,8 @@ impl Bvh {
             nodes[node].start = left as u32;
             nodes[node].right = right as u32;
             nodes[node].count = 0;
-            stack.push((right, mid, end));
-            stack.push((left, start, mid));
+            stack.push((right, mid, end, depth + 1));
+            stack.push((left, start, mid, depth + 1));
         }
         let corners = order
             .iter()
@@ -113,7 +152,7 @@ impl Bvh {
         let d = dir.as_vec3();
         let inv = Vec3::ONE / d;
         let t_max = t_max.min(f32::MAX as f64) as f32;
-        let mut stack = [0u32; 64];
+        let mut stack = [0u32; 128];
         let mut top = 1usize;
         while top > 0 {
             top -= 1;
@@ -143,6 +182,79 @@ impl Bvh {
             }
         }
         false
+    }
+}
+
+/// Surface area of a box (half of it: only ratios matter).
+fn half_area(lo: Vec3, hi: Vec3) -> f32 {
+    let d = (hi - lo).max(Vec3::ZERO);
+    d.x * d.y + d.y * d.z + d.z * d.x
+}
+
+/// The SAH's best split of `ids` along `axis`: the last bin of the left
+/// side, or None when every split costs more than a leaf (or puts every
+/// triangle on one side).
+fn sah_split(
+    ids: &[u32],
+    centroids: &[Vec3],
+    tri: &impl Fn(u32) -> [Vec3; 3],
+    axis: usize,
+    lo: f32,
+    extent: f32,
+) -> Option<usize> {
+    let scale = SAH_BINS as f32 / extent;
+    let empty = (
+        Vec3::splat(f32::INFINITY),
+        Vec3::splat(f32::NEG_INFINITY),
+        0usize,
+    );
+    let mut bins = [empty; SAH_BINS];
+    for &i in ids {
+        let b = (((centroids[i as usize][axis] - lo) * scale) as usize).min(SAH_BINS - 1);
+        for p in tri(i) {
+            bins[b].0 = bins[b].0.min(p);
+            bins[b].1 = bins[b].1.max(p);
+        }
+        bins[b].2 += 1;
+    }
+    // Sweeps from the left and the right: area × count of each side.
+    let mut left_cost = [0.0f32; SAH_BINS];
+    let mut acc = empty;
+    for b in 0..SAH_BINS {
+        acc = (
+            acc.0.min(bins[b].0),
+            acc.1.max(bins[b].1),
+            acc.2 + bins[b].2,
+        );
+        left_cost[b] = if acc.2 > 0 {
+            half_area(acc.0, acc.1) * acc.2 as f32
+        } else {
+            0.0
+        };
+    }
+    let total = acc;
+    let mut best: Option<(f32, usize)> = None;
+    let mut acc = empty;
+    for b in (1..SAH_BINS).rev() {
+        acc = (
+            acc.0.min(bins[b].0),
+            acc.1.max(bins[b].1),
+            acc.2 + bins[b].2,
+        );
+        if acc.2 == 0 || acc.2 == total.2 {
+            continue;
+        }
+        let cost = left_cost[b - 1] + half_area(acc.0, acc.1) * acc.2 as f32;
+        if best.is_none_or(|(c, _)| cost < c) {
+            best = Some((cost, b - 1));
+        }
+    }
+    // A leaf costs N intersections over the whole box; a split, one more
+    // box test (counted as one intersection) plus its sides'.
+    let leaf = half_area(total.0, total.1) * total.2 as f32;
+    match best {
+        Some((cost, b)) if cost + half_area(total.0, total.1) < leaf => Some(b),
+        _ => None,
     }
 }
 
