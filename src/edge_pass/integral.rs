@@ -160,12 +160,12 @@ pub fn lobe_integral(sweep: &Sweep, l: DVec3, v: DVec3, lobe: &Lobe) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Adaptive Gauss–Kronrod (G7, K15) to a relative tolerance: the
     /// reference the fast quadrature is checked against.
-    fn adaptive(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
+    pub(crate) fn adaptive(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tol: f64, depth: u32) -> f64 {
         const XK: [f64; 8] = [
             0.991_455_371_120_812_6,
             0.949_107_912_342_758_5,

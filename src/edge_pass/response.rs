@@ -24,9 +24,60 @@ use super::integral::{visible_range, Sweep};
 use crate::shade::ggx;
 use crate::shade::principled::{view_kinks, Model, Prepared};
 
-fn nodes() -> &'static [(f64, f64)] {
-    static NODES: OnceLock<Vec<(f64, f64)>> = OnceLock::new();
-    NODES.get_or_init(|| ggx::gauss_legendre(16))
+/// Most Gauss–Legendre nodes on one piece.
+const MAX_NODES: usize = 16;
+/// The error each piece's rule is chosen for, relative to the integrand's
+/// scale there.
+const PIECE_TOLERANCE: f64 = 1e-8;
+
+/// Gauss–Legendre rules of 1..=MAX_NODES nodes on [0, 1].
+fn rules() -> &'static [Vec<(f64, f64)>] {
+    static RULES: OnceLock<Vec<Vec<(f64, f64)>>> = OnceLock::new();
+    RULES.get_or_init(|| (1..=MAX_NODES).map(ggx::gauss_legendre).collect())
+}
+
+/// The rule for the piece [lo, hi] of an integrand analytic but for the
+/// singularities `poles` (real part, imaginary distance, in φ): the lobe's
+/// near peak ± i·width (GGX's D = α²/(π cos⁴θ (α² + tan²θ))², tan θ = ±iα)
+/// and Smith's branch points beside the ends of the visible range. An
+/// n-node Gauss–Legendre rule converges like ρ^(−2n), where ρ is the sum
+/// of the semi-axes of the largest Bernstein ellipse about the piece that
+/// excludes every singularity (Trefethen, Approximation Theory and
+/// Approximation Practice, ch. 19); the constant grows as the singularity
+/// nears the ellipse, so n is chosen for ρ^(−n) ≤ PIECE_TOLERANCE.
+/// Pieces far from every singularity, in its own width, need few nodes.
+fn nodes_for(lo: f64, hi: f64, poles: &[(f64, f64)]) -> &'static [(f64, f64)] {
+    let half = 0.5 * (hi - lo);
+    if half <= 0.0 {
+        return &rules()[0];
+    }
+    let centre = 0.5 * (lo + hi);
+    let rho = poles
+        .iter()
+        .map(|&(at, width)| {
+            // z = (pole − centre) / half as a complex number; ρ = |z ± √(z² − 1)|
+            // on the branch with |·| ≥ 1.
+            let (re, im) = ((at - centre) / half, width / half);
+            let (zr, zi) = (re * re - im * im - 1.0, 2.0 * re * im);
+            let m = (zr * zr + zi * zi).sqrt().sqrt();
+            let arg = 0.5 * zi.atan2(zr);
+            let (sr, si) = (m * arg.cos(), m * arg.sin());
+            ((re + sr).powi(2) + (im + si).powi(2))
+                .sqrt()
+                .max(((re - sr).powi(2) + (im - si).powi(2)).sqrt())
+        })
+        .fold(f64::INFINITY, f64::min);
+    // Away from every singularity the integrand still turns with the
+    // cosines of the sweep (scale 1 rad): at least as many nodes as that
+    // needs.
+    let smooth = 2.0 + (8.0 * half).ceil();
+    let n = if rho > 1.0 + 1e-12 {
+        (PIECE_TOLERANCE.recip().ln() / rho.ln()).ceil()
+    } else {
+        MAX_NODES as f64
+    };
+    let n = n.max(smooth).clamp(3.0, MAX_NODES as f64) as usize;
+    &rules()[n - 1]
 }
 
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
@@ -116,6 +167,23 @@ pub fn slice_responses(
             }
         }
     }
+    // The ends of the visible range, where N·L or N·V reaches 0: Smith's
+    // G1 = 2 N·V / (N·V + √(α² + (1 − α²)(N·V)²)) has branch points at
+    // N·V = ±iα/√(1 − α²), within about α of the end in φ. Geometric steps
+    // out from each end, as from the peak, keep the pieces there short
+    // against their distance to it.
+    let end_width = (alpha / (1.0 - alpha * alpha).max(1e-6).sqrt()).max(1e-6);
+    for end in [a, b] {
+        let mut step = end_width;
+        while step < b - a {
+            for p in [end - step, end + step] {
+                if p > a && p < b {
+                    cuts.push(p);
+                }
+            }
+            step *= 2.0;
+        }
+    }
     for &s in bounds {
         if s > a && s < b {
             cuts.push(s);
@@ -123,6 +191,7 @@ pub fn slice_responses(
     }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
+    let poles = [(peak, width), (a, end_width), (b, end_width)];
 
     let specular_closed_form = matches!(model, Model::Blinn { .. });
     let integrand = |phi: f64| -> ([f64; 3], [f64; 3]) {
@@ -147,7 +216,7 @@ pub fn slice_responses(
         }
         let len = hi - lo;
         let o = &mut out[slice];
-        for &(x, wgt) in nodes() {
+        for &(x, wgt) in nodes_for(lo, hi, &poles) {
             let phi = lo + x * len;
             let (d, s) = integrand(phi);
             for c in 0..3 {
@@ -275,6 +344,75 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The renderer's sweep integral, with each piece's Gauss–Legendre
+    /// order chosen from the lobe's poles, against adaptive Gauss–Kronrod
+    /// of the same integrand: over roughness 0.05–1, turning angles
+    /// 10°–170° and 36 light/view pairs, split into five slices. The bound
+    /// is the one `slices_sum_to_a_fine_quadrature` holds the cut policy to
+    /// (table kinks far from the peak are not cut, 1e-4); the worst case is
+    /// printed.
+    #[test]
+    fn sweep_matches_adaptive_quadrature() {
+        use crate::edge_pass::integral::tests::adaptive;
+        let (mut worst, mut checked) = (0.0f64, 0);
+        for rho in [0.05f64, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0] {
+            let m = Material {
+                base_color: [0.9, 0.6, 0.3],
+                metallic: 1.0,
+                roughness: rho,
+                emission: [0.0; 3],
+            };
+            let pm = m.prepare(Model::Principled);
+            for turn_deg in [10.0f64, 45.0, 90.0, 135.0, 170.0] {
+                let turn = turn_deg.to_radians();
+                let (u, w) = (DVec3::X, DVec3::Y);
+                for i in 0..6 {
+                    for j in 0..6 {
+                        let l = dir(0.3 + 0.45 * i as f64, 0.2 + 1.1 * j as f64);
+                        let v = dir(1.4 - 0.2 * j as f64, 1.7 + 0.9 * i as f64);
+                        let bounds: Vec<f64> = (0..=5).map(|k| turn * k as f64 / 5.0).collect();
+                        let fast: f64 = slice_responses(u, w, &bounds, l, v, &pm)
+                            .iter()
+                            .map(|r| r.specular[0])
+                            .sum();
+                        let sweep = Sweep {
+                            u,
+                            w,
+                            phi: [0.0, turn],
+                        };
+                        let Some((a, b)) = visible_range(&sweep, l, v) else {
+                            continue;
+                        };
+                        let h = (l + v).normalize();
+                        let f = |phi: f64| {
+                            let n = phi.cos() * u + phi.sin() * w;
+                            let (nl, nv) = (n.dot(l), n.dot(v));
+                            if nl <= 0.0 || nv <= 0.0 {
+                                return 0.0;
+                            }
+                            let (_, s) = pm.setup(nv).eval_cos_split(nl, nv, n.dot(h), h.dot(l));
+                            s[0] * nv
+                        };
+                        let reference = adaptive(&f, a, b, 1e-12, 40);
+                        if reference > 1e-12 {
+                            let e = ((fast - reference) / reference).abs();
+                            if e > 1e-3 {
+                                eprintln!(
+                                    "rho {rho} turn {turn_deg} i {i} j {j}: {e:e} range {a} {b}"
+                                );
+                            }
+                            worst = worst.max(e);
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 300, "only {checked} configurations lit");
+        eprintln!("sweep integral: worst relative error {worst:e} over {checked} configurations");
+        assert!(worst <= 1e-4, "worst relative error {worst:e}");
     }
 
     #[test]
