@@ -686,11 +686,12 @@ pub fn render_edges(
     let mut cut = vec![0.0f64; w * h];
     let mut best = vec![(0.0f32, 0u32); w * h];
     let mut drawn = 0;
+    let mut own: Vec<(u32, f32)> = Vec::new();
     for (e, splats) in scene.edges.iter().zip(&per_edge) {
         if !splats.is_empty() {
             drawn += 1;
         }
-        let mut own: HashMap<u32, f32> = HashMap::new();
+        own.clear();
         for s in splats {
             let p = s.pixel as usize;
             for c in 0..3 {
@@ -699,11 +700,19 @@ pub fn render_edges(
             }
             coverage[p] += s.area as f64;
             cut[p] += s.cut as f64;
-            *own.entry(s.pixel).or_default() += s.area;
+            own.push((s.pixel, s.area));
         }
-        let mut own: Vec<(u32, f32)> = own.into_iter().collect();
-        own.sort_unstable_by_key(|&(p, _)| p);
-        for (p, a) in own {
+        // This edge's coverage per pixel (in splat order within a pixel, so
+        // the sums are the same whatever the sort does with ties).
+        own.sort_by_key(|&(p, _)| p);
+        let mut i = 0;
+        while i < own.len() {
+            let p = own[i].0;
+            let mut a = 0.0f32;
+            while i < own.len() && own[i].0 == p {
+                a += own[i].1;
+                i += 1;
+            }
             if a > best[p as usize].0 {
                 best[p as usize] = (a, e.id);
             }
