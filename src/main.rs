@@ -79,7 +79,10 @@ enum Command {
     /// OUT.exr has layers face (R, G, B), edge (R, G, B, A = the fillets'
     /// coverage) and composite (R, G, B, A = object coverage), scene-linear,
     /// ZIP-compressed, and depth.Z, normal.X/Y/Z, faceid, edgeid. The
-    /// composite is edge + face × (1 − edge.A).
+    /// composite is edge + face × (1 − cut / face coverage), cut being the
+    /// pixel area of the face strips the fillets replace: edge + face ×
+    /// (1 − edge.A) inside a face, and no face light left where a fillet
+    /// rounds off a silhouette.
     ///
     /// Example: edgeflux render part.glb -o part.exr --width 1280 --height 960 --png previews/
     Render(RenderArgs),

@@ -3,7 +3,8 @@
 //! Stages: [`scene`] builds the world-space scene (camera, lights,
 //! materials, annotated edges) → [`bvh`] for shadow rays → [`face`], the
 //! rasterised, supersampled face pass → [`crate::edge_pass`], the fillets
-//! as a luminous wireframe → the composite `edge + face × (1 − edge.A)`
+//! as a luminous wireframe → the composite `edge + face × (1 − cut /
+//! face.A)`, cut the pixel area of the face strips the fillets replace
 //! (plus the fillets' diffuse light, which the edge layer leaves out) →
 //! [`output`]: a multi-layer EXR and PNG previews.
 
@@ -212,12 +213,23 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     let mut composite = vec![[0.0f32; 3]; n];
     let mut composite_alpha = vec![0.0f32; n];
     for i in 0..n {
-        let cut = edge.cut[i];
+        // The face layer is premultiplied by the faces' coverage of the
+        // pixel, and `cut` is the pixel area of the face strips the fillets
+        // replace, which lies inside that coverage: what is left of the
+        // faces is the fraction 1 − cut / coverage of their light. (Where
+        // the faces cover the whole pixel this is the issue's
+        // face × (1 − A); at a silhouette the strips are the whole of the
+        // face's part of the pixel, and nothing of it must stay.)
+        let coverage = face.coverage[i];
+        let kept = if coverage > 0.0 {
+            (1.0 - edge.cut[i] / coverage).max(0.0)
+        } else {
+            1.0
+        };
         for c in 0..3 {
-            composite[i][c] =
-                edge.radiance[i][c] + edge.diffuse[i][c] + face.radiance[i][c] * (1.0 - cut);
+            composite[i][c] = edge.radiance[i][c] + edge.diffuse[i][c] + face.radiance[i][c] * kept;
         }
-        composite_alpha[i] = (face.coverage[i] * (1.0 - cut) + edge.coverage[i]).min(1.0);
+        composite_alpha[i] = (coverage * kept + edge.coverage[i]).min(1.0);
     }
     let summary = Summary {
         seconds: start.elapsed().as_secs_f64(),
