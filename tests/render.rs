@@ -7,10 +7,11 @@
 //! with the tolerances of the issues: face flux 1% and relative RMSE 3%;
 //! edge flux 3%, band flux 5% on edges with at least 1% of the flux and
 //! per-pixel RMSE 10% (3×3-blurred for the sub-pixel scene); composite MAE
-//! 2% of its mean. Every tolerance is at least three times the reference's
-//! measured noise. The checks this build does not yet meet are listed in
-//! KNOWN_FAILURES with the measured value printed; every other check is
-//! asserted.
+//! 2% of its mean. Each reference's measured noise is held under the
+//! bounds of scenes.json, set below these tolerances (suite.py check). A
+//! check a build does not yet meet goes in KNOWN_FAILURES, with its
+//! measured value printed; every other check is asserted. The list is
+//! empty: every check holds.
 
 mod util;
 
@@ -23,26 +24,7 @@ use serde_json::Value;
 use util::*;
 
 /// (scene, layer, check): not met yet, and why (see the README's status).
-const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[
-    (
-        "hex_prism",
-        "face",
-        "rel_rmse",
-        "the committed 1024-spp reference's light-selection noise (√(3/N) = 5.4%) at a highlight 60× the mean on the silhouette; a fresh 8192-spp Cycles render agrees with ours there",
-    ),
-    (
-        "spot_dielectric",
-        "edge",
-        "rel_rmse",
-        "faint F0 = 0.04 highlights on the faceted shaft: per-pixel profiles off",
-    ),
-    (
-        "spot_dielectric",
-        "edge",
-        "band",
-        "faint F0 = 0.04 highlights on the faceted shaft: band flux off",
-    ),
-];
+const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[];
 
 fn known(scene: &str, layer: &str, check: &str) -> Option<&'static str> {
     KNOWN_FAILURES

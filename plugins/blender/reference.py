@@ -9,8 +9,13 @@ glTF importer, exactly as a Blender user would, and rendered with Cycles on
 the CPU (box filter 1 px, direct light only, no adaptive sampling, no
 denoising, no clamping, fixed seed) three times:
 
-- DIR/face.exr: the mesh as given, unbevelled (truth for the face layer);
-- DIR/edge.exr: the mesh bevelled with the annotated fillets, the original
+- DIR/face.exr: the mesh as given, unbevelled (truth for the face layer),
+  rendered one light at a time and summed, so that Cycles' pick of one
+  light per sample adds no noise (render.render_per_light);
+- DIR/edge.exr: the mesh bevelled with the annotated fillets (the Bevel
+  modifier's strips moved onto exact circular arcs at every turning angle,
+  and given the exact normals of the ideal fillet, which sweep between the
+  file's shading normals: fillets.bake_exact_fillets), the original
   faces black but occluding, the fillet faces with the material's specular
   lobe only (truth for the edge-flux layer: fillet radiance premultiplied by
   its pixel coverage);
@@ -18,9 +23,9 @@ denoising, no clamping, fixed seed) three times:
   for the composite).
 
 Each EXR has float R, G, B channels in the default layer. DIR/reference.json
-records the settings, the fillets (which edges are only approximate: the
-Bevel modifier's profile is a circle only at 90°), render times and the
-measured fillet radius; DIR/edge_ids.exr (channel id) numbers the pixels
+records the settings, the fillets (with the edges whose Bevel profile
+was not a circle before it was moved onto the arc), render times and the
+measured fillet radius of every edge; DIR/edge_ids.exr (channel id) numbers the pixels
 of each visible fillet (annotated edge k of the file is k + 1), for per-edge
 band flux; DIR/mask_corners.png and DIR/mask_approximate.png
 mark the pixels that strict per-pixel checks leave out (around projected
@@ -72,8 +77,16 @@ def apply_all_fillets(edges_by_mesh):
             done.add(obj.data.name)
             originals[obj.name] = list(obj.data.materials)
             slots[obj.name] = render.add_fillet_slot(obj)
+            shading = fillets.shading_normals(obj.data, edges)
             info = fillets.apply_fillets(obj, edges, material_index=slots[obj.name])
-            error, measured = fillets.measure_radius(obj, edges, slots[obj.name])
+            corners, moved, worst = fillets.bake_exact_fillets(obj, edges, shading, slots[obj.name])
+            # Every fillet is now an exact arc: none is approximate.
+            info["profile_approximate"] = info["approximate"]
+            info["approximate"] = []
+            info["exact_normal_corners"] = corners
+            info["arc_vertices_moved"] = moved
+            info["arc_largest_move_relative"] = worst
+            error, measured = fillets.measure_radius(obj, edges, slots[obj.name], all_edges=True)
             info["radius_relative_error"] = error
             info["radius_edges_measured"] = measured
             info["edges"] = len(edges)
@@ -125,7 +138,8 @@ def main(argv=None):
     if "face" in layers:
         scene.cycles.samples = spp["face"]
         t = time.perf_counter()
-        render.render_to(scene, os.path.join(os.path.abspath(args.out), "face.exr"))
+        record["face_lights"] = render.render_per_light(scene, os.path.join(os.path.abspath(args.out), "face.exr"),
+                                                        args.seed)
         record["times"]["face"] = time.perf_counter() - t
 
     # Bevel every annotated mesh.

@@ -148,7 +148,7 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
     }
 
 
-def measure_radius(obj, edges, material_index):
+def measure_radius(obj, edges, material_index, all_edges=False):
     """Measure the fillets the modifier made. For each exact (90°) edge, cut
     the fillet faces (material `material_index`) with the plane through the
     edge's midpoint, perpendicular to it: the cut points near the edge must
@@ -167,6 +167,8 @@ def measure_radius(obj, edges, material_index):
     pairs = np.array(sorted(fillet_edges), dtype=np.int64)
     a, b = verts[pairs[:, 0]], verts[pairs[:, 1]]
     exact = np.abs(edges.angle - math.pi / 2) <= EXACT_ANGLE_TOLERANCE
+    if all_edges:
+        exact = np.ones(len(edges), bool)
     p0 = gltf_to_blender(edges.p0)
     p1 = gltf_to_blender(edges.p1)
     na = gltf_to_blender(edges.normal_a)
@@ -195,3 +197,230 @@ def measure_radius(obj, edges, material_index):
         worst = max(worst, float(np.max(np.abs(radial - r)) / r))
         measured += 1
     return worst, measured
+
+
+def shading_normals(mesh, edges):
+    """The file's shading normals beside each annotated edge, read from the
+    imported mesh before `apply_fillets` replaces its normals: an array
+    (E, 2, 2, 3) of [[n_A, n_B] at P0, [n_A, n_B] at P1] in mesh space.
+
+    At each endpoint, for each side, the corner normal of the face there
+    whose plane normal is closest to that side's face normal; a side with no
+    such corner keeps its flat face normal. This is what edgeflux's renderer
+    reads (`WorldEdge::shading`): beside a smooth-shaded face (a turned
+    part's side) the normals change along the edge."""
+    n_loops = len(mesh.loops)
+    corner = np.zeros(n_loops * 3)
+    mesh.corner_normals.foreach_get("vector", corner)
+    corner = corner.reshape(-1, 3)
+    vert_index = np.zeros(n_loops, np.int64)
+    mesh.loops.foreach_get("vertex_index", vert_index)
+    co = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    poly_normal = np.zeros(len(mesh.polygons) * 3)
+    mesh.polygons.foreach_get("normal", poly_normal)
+    poly_normal = poly_normal.reshape(-1, 3)
+    loop_poly = np.zeros(n_loops, np.int64)
+    for poly in mesh.polygons:
+        loop_poly[poly.loop_start:poly.loop_start + poly.loop_total] = poly.index
+    tree = kdtree.KDTree(len(co))
+    for i, p in enumerate(co):
+        tree.insert(Vector(p), i)
+    tree.balance()
+    loops_of_vertex = {}
+    for loop, v in enumerate(vert_index):
+        loops_of_vertex.setdefault(int(v), []).append(loop)
+    reach = max(10.0 * edges.weld_tolerance, 1e-7)
+    ends = (gltf_to_blender(edges.p0), gltf_to_blender(edges.p1))
+    sides = (gltf_to_blender(edges.normal_a), gltf_to_blender(edges.normal_b))
+    out = np.zeros((len(edges), 2, 2, 3))
+    for k in range(len(edges)):
+        for end in range(2):
+            near = [loop for _, v, _ in tree.find_range(Vector(ends[end][k]), reach)
+                    for loop in loops_of_vertex.get(v, [])]
+            for side in range(2):
+                flat = sides[side][k]
+                out[k, end, side] = flat
+                if near:
+                    facing = [float(poly_normal[loop_poly[loop]] @ flat) for loop in near]
+                    best = near[int(np.argmax(facing))]
+                    if max(facing) > 0.99:
+                        out[k, end, side] = corner[best] / max(np.linalg.norm(corner[best]), 1e-12)
+    return out
+
+
+def _slerp_sweep(n_a, n_b, u):
+    """The unit normal a fraction u of the way from n_a to n_b on their great
+    circle (rows), as the renderer's shading sweep."""
+    w = n_b - np.sum(n_b * n_a, axis=1, keepdims=True) * n_a
+    w /= np.maximum(np.linalg.norm(w, axis=1, keepdims=True), 1e-12)
+    theta = np.arctan2(np.sum(n_b * w, axis=1), np.sum(n_b * n_a, axis=1))
+    a = (u * theta)[:, None]
+    return np.cos(a) * n_a + np.sin(a) * w
+
+
+def bake_exact_fillets(obj, edges, shading, material_index):
+    """Apply the Bevel modifier and make every fillet an exact circular arc
+    with exact normals.
+
+    Positions: the modifier's profile is a circle only at 90° (an ellipse
+    at other turning angles), so each vertex of a fillet strip is moved
+    radially onto the cylinder of radius r about the fillet's axis. The
+    tangent lines are already on it, so the strip stays attached to its
+    faces; a vertex claimed by strips of two edges is left alone.
+
+    Normals: the modifier's hardened normals are exact only for a fillet
+    between two flat faces; beside a smooth-shaded face they are blended
+    with that face's neighbours, so the highlight of a turned part's rim
+    lands in the wrong place. Here every corner of a fillet face gets the
+    normal of the ideal fillet at its position: with t the position along
+    the edge and u the fraction of the turn (from the corner's direction
+    about the fillet's axis), the normal u of the way from n_A(t) to n_B(t),
+    the shading normals interpolated along the edge (as edgeflux's renderer
+    sweeps them). Between flat faces this is the cylinder's own normal.
+    A fillet face is a strip when it is a quad with two sides along its
+    edge, at least four times longer than the other two; corner patches (the
+    rest) get the normal about the end of the axis where the edge's strips
+    end (the sphere's centre at a cube corner). Other faces keep the
+    modifier's normals.
+
+    Returns (fillet corners given normals, strip vertices moved onto the
+    arc, largest move as a fraction of r)."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    evaluated = obj.evaluated_get(depsgraph)
+    baked = bpy.data.meshes.new_from_object(evaluated, preserve_all_data_layers=True, depsgraph=depsgraph)
+    old = obj.data
+    # Every object that shares the mesh gets the baked one.
+    for user in [o for o in bpy.data.objects if o.data == old]:
+        m = user.modifiers.get(MODIFIER_NAME)
+        if m is not None:
+            user.modifiers.remove(m)
+    old.user_remap(baked)
+    mesh = baked
+    n_loops = len(mesh.loops)
+    normals = np.zeros(n_loops * 3)
+    mesh.corner_normals.foreach_get("vector", normals)
+    normals = normals.reshape(-1, 3)
+    vert_index = np.zeros(n_loops, np.int64)
+    mesh.loops.foreach_get("vertex_index", vert_index)
+    co = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+
+    p0 = gltf_to_blender(edges.p0)
+    p1 = gltf_to_blender(edges.p1)
+    na = gltf_to_blender(edges.normal_a)
+    nb = gltf_to_blender(edges.normal_b)
+    r = edges.radius.astype(np.float64)
+    half = edges.angle.astype(np.float64) / 2.0
+    concave = edges.concave
+    length = np.linalg.norm(p1 - p0, axis=1)
+    d = (p1 - p0) / np.maximum(length, 1e-30)[:, None]
+    bis = na + nb
+    bis /= np.maximum(np.linalg.norm(bis, axis=1, keepdims=True), 1e-12)
+    sign = np.where(concave, 1.0, -1.0)
+    offset = (sign * r / np.cos(half))[:, None] * bis  # sharp edge → fillet axis
+    a0, a1 = p0 + offset, p1 + offset
+    centres = 0.5 * (a0 + a1)
+    tree = kdtree.KDTree(len(edges))
+    for k, c in enumerate(centres):
+        tree.insert(Vector(c), k)
+    tree.balance()
+    search = float(np.max(0.5 * length + r / np.cos(half))) * 1.001 if len(edges) else 0.0
+
+    def along_and_distance(k, points, span=(0.0, 1.0)):
+        t = (points - a0[k]) @ d[k] / max(length[k], 1e-30)
+        tc = np.clip(t, span[0], span[1])
+        radial = points - (a0[k] + tc[:, None] * (a1[k] - a0[k]))
+        return t, radial
+
+    def is_strip(k, pts):
+        """A strip of edge k is a quad with two sides along the edge, much
+        longer than its two sides across it; a corner patch has neither."""
+        if len(pts) != 4:
+            return False
+        sides = np.roll(pts, -1, axis=0) - pts
+        lengths = np.linalg.norm(sides, axis=1)
+        along = np.abs(sides @ d[k]) >= 0.999 * np.maximum(lengths, 1e-30)
+        if along.sum() != 2:
+            return False
+        return float(np.min(lengths[along])) >= 4.0 * float(np.max(lengths[~along]))
+
+    # Which fillet each fillet face belongs to, and whether it is a strip
+    # (along the edge) or a corner patch.
+    owner = []
+    for poly in mesh.polygons:
+        if poly.material_index != material_index:
+            continue
+        loops = np.arange(poly.loop_start, poly.loop_start + poly.loop_total)
+        pts = co[vert_index[loops]]
+        centre = pts.mean(axis=0)
+        # The fillet this face belongs to: its axis is at distance r from
+        # the face's corners.
+        best, best_err = None, np.inf
+        for _, k, _ in tree.find_range(Vector(centre), search):
+            t, radial = along_and_distance(k, pts)
+            err = np.max(np.abs(np.linalg.norm(radial, axis=1) - r[k])) / r[k]
+            tc = float(np.mean(t))
+            err += 0.0 if 0.0 < tc < 1.0 else 1.0  # a strip of this edge wins over a corner
+            if err < best_err:
+                best, best_err = k, err
+        if best is None:
+            continue
+        owner.append((loops, best, is_strip(best, pts)))
+
+    # Each edge's strips span t in `span[k]`; past it lie the corner patches,
+    # whose normals are taken about the axis's end there.
+    span = {}
+    for loops, k, strip in owner:
+        if strip:
+            t, _ = along_and_distance(k, co[vert_index[loops]])
+            lo, hi = span.get(k, (np.inf, -np.inf))
+            span[k] = (min(lo, float(t.min())), max(hi, float(t.max())))
+
+    # Strip vertices onto the exact arc.
+    claimed = {}
+    for loops, k, strip in owner:
+        if strip:
+            for v in vert_index[loops]:
+                claimed.setdefault(int(v), set()).add(k)
+    moved, worst = 0, 0.0
+    for v, ks in claimed.items():
+        if len(ks) != 1:
+            continue
+        k = next(iter(ks))
+        _, radial = along_and_distance(k, co[v:v + 1], span[k])
+        dist = float(np.linalg.norm(radial))
+        if dist <= 0.0:
+            continue
+        target = co[v] - radial[0] + radial[0] * (r[k] / dist)
+        worst = max(worst, abs(dist - r[k]) / r[k])
+        co[v] = target
+        moved += 1
+    mesh.vertices.foreach_set("co", co.ravel())
+    mesh.update()
+
+    set_count = 0
+    for loops, k, strip in owner:
+        pts = co[vert_index[loops]]
+        t, radial = along_and_distance(k, pts, span.get(k, (0.0, 1.0)))
+        g = radial / np.maximum(np.linalg.norm(radial, axis=1, keepdims=True), 1e-30)
+        if concave[k]:
+            g = -g
+        if strip:
+            # A strip: the ideal fillet's shading normal at (t, u).
+            w = nb[k] - (nb[k] @ na[k]) * na[k]
+            w /= max(np.linalg.norm(w), 1e-12)
+            u = np.clip(np.arctan2(g @ w, g @ na[k]) / (2.0 * half[k]), 0.0, 1.0)
+            tc = np.clip(t, 0.0, 1.0)[:, None]
+            sa = (1.0 - tc) * shading[k, 0, 0] + tc * shading[k, 1, 0]
+            sb = (1.0 - tc) * shading[k, 0, 1] + tc * shading[k, 1, 1]
+            sa /= np.maximum(np.linalg.norm(sa, axis=1, keepdims=True), 1e-12)
+            sb /= np.maximum(np.linalg.norm(sb, axis=1, keepdims=True), 1e-12)
+            normals[loops] = _slerp_sweep(sa, sb, u)
+        else:
+            normals[loops] = g
+        set_count += len(loops)
+    mesh.normals_split_custom_set([tuple(n) for n in normals])
+    return set_count, moved, worst

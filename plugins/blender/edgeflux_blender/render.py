@@ -5,6 +5,8 @@ denoising, no clamping, no light tree, a fixed seed, Standard view
 transform, 32-bit float EXR, and a shadow terminator offset of 0 on every
 object.
 """
+import os
+
 import bpy
 
 FILLET_SLOT_NAME = "edgeflux fillet"
@@ -70,6 +72,54 @@ def configure(scene, width, height, spp, seed):
 def render_to(scene, path):
     scene.render.filepath = path
     bpy.ops.render.render(write_still=True)
+
+
+#: Seeds of the per-light renders are seed + LIGHT_SEED_STRIDE·k, so that the
+#: renders of one reference, and those of its seed + 1 twin that measures
+#: its noise, all have independent noise.
+LIGHT_SEED_STRIDE = 7919
+
+
+def render_per_light(scene, path, seed):
+    """Render each light alone at the scene's sample count and write their
+    sum to `path` (float32 R, G, B, ZIP). Direct light is linear in the
+    lights, so the sum is the same image as one render with them all, but
+    without the noise of Cycles picking one light per sample: at a glossy
+    highlight that one light makes, that pick alone leaves a relative noise
+    of √((L − 1)/N) with L lights and N samples (5.4% for four lights at 1024
+    spp). Returns the number of lights rendered."""
+    import OpenEXR
+    import numpy as np
+
+    from .metrics import read_exr_rgb
+
+    lights = [o for o in scene.objects if o.type == "LIGHT" and not o.hide_render]
+    if len(lights) <= 1:
+        render_to(scene, path)
+        return len(lights)
+    total = None
+    part = path + ".light.exr"
+    try:
+        for k, light in enumerate(lights):
+            for other in lights:
+                other.hide_render = other is not light
+            scene.cycles.seed = seed + LIGHT_SEED_STRIDE * k
+            render_to(scene, part)
+            image = read_exr_rgb(part).astype(np.float64)
+            total = image if total is None else total + image
+    finally:
+        for light in lights:
+            light.hide_render = False
+        scene.cycles.seed = seed
+        if os.path.exists(part):
+            os.remove(part)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    channels = {c: np.ascontiguousarray(total[:, :, i].astype(np.float32)) for i, c in enumerate("RGB")}
+    tmp = path + ".partial.exr"
+    with OpenEXR.File(header, channels) as f:
+        f.write(tmp)
+    os.replace(tmp, path)
+    return len(lights)
 
 
 def black_material():
