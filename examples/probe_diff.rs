@@ -1,5 +1,8 @@
 //! Largest per-pixel differences between the edge layer and the brute-force
-//! surface integral.   cargo run --release --example probe_diff -- SCENE.glb W H
+//! surface integral, away from corners. With OUT_PREFIX, also writes both
+//! whole images as raw little-endian f32 grey (R + G + B), W×H row-major, to
+//! OUT_PREFIX.ours.f32 and OUT_PREFIX.brute.f32, for study beside a Cycles
+//! reference.   cargo run --release --example probe_diff -- SCENE.glb W H [OUT_PREFIX]
 use edgeflux::render::scene::{build, CameraChoice};
 use edgeflux::render::{render, RenderOptions};
 use edgeflux::shade::principled::Model;
@@ -19,6 +22,20 @@ fn main() {
         .unwrap();
     let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
     let truth = edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, 40.0, 100.0);
+    if let Some(prefix) = a.get(4) {
+        let ours: Vec<u8> = frame
+            .edge
+            .radiance
+            .iter()
+            .flat_map(|p| (p[0] + p[1] + p[2]).to_le_bytes())
+            .collect();
+        let brute: Vec<u8> = truth
+            .iter()
+            .flat_map(|v| (*v as f32).to_le_bytes())
+            .collect();
+        std::fs::write(format!("{prefix}.ours.f32"), ours).unwrap();
+        std::fs::write(format!("{prefix}.brute.f32"), brute).unwrap();
+    }
     let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
     let mut d: Vec<(f64, usize)> = (0..w * h)
         .filter(|&i| keep[i])

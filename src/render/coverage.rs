@@ -20,6 +20,17 @@ pub struct HalfPlane {
 }
 
 impl HalfPlane {
+    /// The left of the directed line p → q (inside a counter-clockwise
+    /// triangle): the edge function (q − p) × (x − p) ≥ 0.
+    pub fn left_of(p: [f64; 2], q: [f64; 2]) -> HalfPlane {
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        HalfPlane {
+            a: -dy,
+            b: dx,
+            c: dy * p[0] - dx * p[1],
+        }
+    }
+
     #[inline]
     fn eval(&self, p: [f64; 2]) -> f64 {
         self.a * p[0] + self.b * p[1] + self.c
@@ -203,14 +214,7 @@ mod tests {
     /// A triangle with corners (counter-clockwise) in pixel-local
     /// coordinates and a constant depth key.
     fn tri(corners: [[f64; 2]; 3], key: f64, id: u32) -> CoverTri {
-        let edge = |p: [f64; 2], q: [f64; 2]| {
-            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-            HalfPlane {
-                a: -dy,
-                b: dx,
-                c: dy * p[0] - dx * p[1],
-            }
-        };
+        let edge = HalfPlane::left_of;
         let [a, b, c] = corners;
         CoverTri {
             edges: [edge(b, c), edge(c, a), edge(a, b)],

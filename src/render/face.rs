@@ -154,14 +154,7 @@ impl ScreenTri {
     /// functions, which is affine.
     fn cover(&self, px: f64, py: f64) -> CoverTri {
         let [a, b, c] = self.xy.map(|p| [p[0] - px, p[1] - py]);
-        let edge = |p: [f64; 2], q: [f64; 2]| {
-            let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-            HalfPlane {
-                a: -dy,
-                b: dx,
-                c: dy * p[0] - dx * p[1],
-            }
-        };
+        let edge = HalfPlane::left_of;
         let edges = [edge(b, c), edge(c, a), edge(a, b)];
         let blend = |f: fn(&HalfPlane) -> f64| {
             (0..3).map(|i| f(&edges[i]) * self.key[i]).sum::<f64>() * self.inv_area
