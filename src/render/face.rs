@@ -413,22 +413,34 @@ const STEEP_SPREAD: f64 = 0.1;
 /// Whether the shading of one triangle changes by more than STEEP_SPREAD
 /// of its mean over a pixel's base samples.
 fn steep(shaded: &[ShadedSample]) -> bool {
-    let mut groups: Vec<(u32, f64, f64, f64, usize)> = Vec::new();
-    for (s, id, _) in shaded.iter().flatten() {
-        let y = s.rgb[0] + s.rgb[1] + s.rgb[2];
-        match groups.iter_mut().find(|g| g.0 == *id) {
-            Some(g) => {
-                g.1 = g.1.min(y);
-                g.2 = g.2.max(y);
-                g.3 += y;
-                g.4 += 1;
-            }
-            None => groups.push((*id, y, y, y, 1)),
+    // Called for every covered pixel: no allocation. Each triangle's
+    // samples are visited from its first one, in sample order.
+    let luminance = |s: &Shaded| s.rgb[0] + s.rgb[1] + s.rgb[2];
+    shaded.iter().enumerate().any(|(i, sample)| {
+        let Some((_, id, _)) = sample else {
+            return false;
+        };
+        if shaded[..i]
+            .iter()
+            .flatten()
+            .any(|(_, other, _)| other == id)
+        {
+            return false; // counted from its first sample
         }
-    }
-    groups
-        .iter()
-        .any(|g| g.4 > 1 && g.2 - g.1 > STEEP_SPREAD * (g.3 / g.4 as f64))
+        let (mut lo, mut hi, mut sum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+        for (s, _, _) in shaded[i..]
+            .iter()
+            .flatten()
+            .filter(|(_, other, _)| other == id)
+        {
+            let y = luminance(s);
+            lo = lo.min(y);
+            hi = hi.max(y);
+            sum += y;
+            n += 1;
+        }
+        n > 1 && hi - lo > STEEP_SPREAD * (sum / n as f64)
+    })
 }
 
 /// One pixel's face-pass outputs.
