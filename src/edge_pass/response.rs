@@ -59,9 +59,10 @@ fn nodes_for(lo: f64, hi: f64, poles: &[(f64, f64)]) -> &'static [(f64, f64)] {
             // on the branch with |·| ≥ 1.
             let (re, im) = ((at - centre) / half, width / half);
             let (zr, zi) = (re * re - im * im - 1.0, 2.0 * re * im);
-            let m = (zr * zr + zi * zi).sqrt().sqrt();
-            let arg = 0.5 * zi.atan2(zr);
-            let (sr, si) = (m * arg.cos(), m * arg.sin());
+            // The principal square root of zr + i zi, without trigonometry.
+            let m = (zr * zr + zi * zi).sqrt();
+            let sr = (0.5 * (m + zr)).max(0.0).sqrt();
+            let si = (0.5 * (m - zr)).max(0.0).sqrt().copysign(zi);
             ((re + sr).powi(2) + (im + si).powi(2))
                 .sqrt()
                 .max(((re - sr).powi(2) + (im - si).powi(2)).sqrt())
@@ -117,6 +118,26 @@ pub fn slice_responses(
     l: DVec3,
     v: DVec3,
     material: &Prepared,
+) -> Vec<SliceResponse> {
+    slice_responses_along(u, w, bounds, l, v, material, &|_, _| (l, v))
+}
+
+/// [`slice_responses`] with the light and view directions taken at each
+/// point of the sweep: `directions(φ, N(φ))` gives them at the fillet
+/// point of normal N(φ) (a light or viewer at distance d turns them by r/d per
+/// radian of φ, and near grazing Q changes by about 12× a direction's
+/// change, so a fillet some pixels wide needs them point by point). `l`
+/// and `v`, the directions at the sweep's middle, place the quadrature's
+/// cuts and the visible range. The cos^k lobe's closed form takes `l` and
+/// `v` for the whole sweep.
+pub fn slice_responses_along(
+    u: DVec3,
+    w: DVec3,
+    bounds: &[f64],
+    l: DVec3,
+    v: DVec3,
+    material: &Prepared,
+    directions: &dyn Fn(f64, DVec3) -> (DVec3, DVec3),
 ) -> Vec<SliceResponse> {
     let model = material.model();
     let mut out = vec![SliceResponse::default(); bounds.len().saturating_sub(1)];
@@ -196,6 +217,7 @@ pub fn slice_responses(
     let specular_closed_form = matches!(model, Model::Blinn { .. });
     let integrand = |phi: f64| -> ([f64; 3], [f64; 3]) {
         let n = phi.cos() * u + phi.sin() * w;
+        let (l, v) = directions(phi, n);
         let (nl, nv) = (n.dot(l), n.dot(v));
         if nl <= 0.0 || nv <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
@@ -203,7 +225,12 @@ pub fn slice_responses(
         let setup = material.setup(nv);
         // For the cos^k lobe N·H = −1 leaves the diffuse part only; the lobe
         // is added in closed form below.
-        let nh = if specular_closed_form { -1.0 } else { n.dot(h) };
+        let (nh, hl) = if specular_closed_form {
+            (-1.0, hl)
+        } else {
+            let h = (l + v).normalize();
+            (n.dot(h), h.dot(l))
+        };
         let (d, s) = setup.eval_cos_split(nl, nv, nh, hl);
         (d.map(|x| x * nv), s.map(|x| x * nv))
     };

@@ -40,7 +40,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::response::{facing_measure, slice_responses};
+use super::response::facing_measure;
 use crate::render::bvh::Bvh;
 use crate::render::face::FaceBuffers;
 use crate::render::scene::{Scene, WorldEdge};
@@ -91,7 +91,11 @@ pub struct EdgeBuffers {
 struct SliceLight {
     specular: Vec<[f64; 3]>,
     diffuse: Vec<[f64; 3]>,
-    sub_weights: Vec<[f64; MAX_SUBLINES]>,
+    /// Grey specular flux, and its first moment across the slice (in
+    /// fractions of the slice's width from its φ-start): where in the slice
+    /// the highlight sits.
+    grey: Vec<f64>,
+    moment: Vec<f64>,
 }
 
 impl SliceLight {
@@ -99,9 +103,84 @@ impl SliceLight {
         SliceLight {
             specular: vec![[0.0; 3]; slices],
             diffuse: vec![[0.0; 3]; slices],
-            sub_weights: vec![[0.0; MAX_SUBLINES]; slices],
+            grey: vec![0.0; slices],
+            moment: vec![0.0; slices],
         }
     }
+}
+
+/// Shares of a slice's flux among its `n` sub-lines (equal cells of
+/// [0, 1] across the slice) for a density p on [0, 1] with mean `c` (the
+/// slice's first moment): linear, p = 1 + 12(c − ½)(x − ½), for
+/// 1/3 ≤ c ≤ 2/3; p ∝ x^m with mean (m + 1)/(m + 2) = c above, mirrored
+/// below. Both are non-negative, match the slice's flux and first moment
+/// exactly, and meet at c = 2/3 (p = 2x).
+fn sub_shares(c: f64, n: usize) -> [f64; MAX_SUBLINES] {
+    let mut out = [0.0; MAX_SUBLINES];
+    let n = n.clamp(1, MAX_SUBLINES);
+    let mut prev = 0.0;
+    for (k, share) in out.iter_mut().enumerate().take(n) {
+        let next = cumulative_share(c, (k + 1) as f64 / n as f64);
+        *share = next - prev;
+        prev = next;
+    }
+    out
+}
+
+/// ∫ p over [0, x] for the density of [`sub_shares`] with mean `c`.
+fn cumulative_share(c: f64, x: f64) -> f64 {
+    let c = if c.is_finite() { c.clamp(0.0, 1.0) } else { 0.5 };
+    if c < 0.5 {
+        // The mirror image of the density with mean 1 − c.
+        return 1.0 - cumulative_share(1.0 - c, 1.0 - x);
+    }
+    if c <= 2.0 / 3.0 {
+        let b = 12.0 * (c - 0.5);
+        x + 0.5 * b * (x * x - x)
+    } else {
+        let m = (2.0 * c - 1.0) / (1.0 - c).max(1e-12);
+        x.max(0.0).powf(m + 1.0)
+    }
+}
+
+/// This edge's splats, merged per pixel within one splat step.
+struct EdgeSplats {
+    splats: Vec<Splat>,
+    step_start: usize,
+}
+
+impl EdgeSplats {
+    /// Begin a step: later adds merge only with this step's splats.
+    fn begin_step(&mut self) {
+        self.step_start = self.splats.len();
+    }
+
+    fn add(&mut self, pixel: u32, rgb: [f64; 3], diffuse: [f64; 3], area: f64, cut: f64) {
+        let current = &mut self.splats[self.step_start..];
+        if let Some(s) = current.iter_mut().rev().find(|s| s.pixel == pixel) {
+            for c in 0..3 {
+                s.rgb[c] += rgb[c] as f32;
+                s.diffuse[c] += diffuse[c] as f32;
+            }
+            s.area += area as f32;
+            s.cut += cut as f32;
+            return;
+        }
+        self.splats.push(Splat {
+            pixel,
+            rgb: rgb.map(|v| v as f32),
+            diffuse: diffuse.map(|v| v as f32),
+            area: area as f32,
+            cut: cut as f32,
+        });
+    }
+}
+
+/// The pixel holding screen point `p`, if it is on screen.
+fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
+    let (x, y) = (p.0.floor(), p.1.floor());
+    (x >= 0.0 && y >= 0.0 && x < width as f64 && y < height as f64)
+        .then(|| (y as usize * width + x as usize) as u32)
 }
 
 /// One pixel's share of one edge.
@@ -283,16 +362,19 @@ fn draw_edge(
     trim: [f64; 2],
 ) -> Vec<Splat> {
     let cam = &scene.camera;
-    let mut out = Vec::new();
+    let mut out = EdgeSplats {
+        splats: Vec::new(),
+        step_start: 0,
+    };
     let axis = e.p1 - e.p0;
     let len = axis.length();
     if len <= 0.0 || e.radius <= 0.0 {
-        return out;
+        return out.splats;
     }
     let t_dir = axis / len;
     let (t_lo, t_hi) = (trim[0] / len, 1.0 - trim[1] / len);
     if t_hi <= t_lo {
-        return out;
+        return out.splats;
     }
     let (phi0, phi1) = (e.phi[0], e.phi[1]);
     let half = 0.5 * (phi1 - phi0);
@@ -300,7 +382,10 @@ fn draw_edge(
     let bis = normal(phi0 + half);
     let sign = if e.concave { -1.0 } else { 1.0 };
     let centre_offset = -sign * bis * (e.radius / half.cos().max(1e-6));
-    let point = |phi: f64, t: f64| e.p0 + axis * t + centre_offset + sign * e.radius * normal(phi);
+    // The fillet point at normal n and edge parameter t.
+    let base = |t: f64| e.p0 + axis * t + centre_offset;
+    let at = |n: DVec3, t: f64| base(t) + sign * e.radius * n;
+    let point = |phi: f64, t: f64| at(normal(phi), t);
     // Clip the t range to the part in front of the near plane.
     let (c0, c1) = (
         cam.to_camera(point(phi0 + half, t_lo)),
@@ -308,7 +393,7 @@ fn draw_edge(
     );
     let near = cam.znear;
     if c0.z < near && c1.z < near {
-        return out;
+        return out.splats;
     }
     let (mut ta, mut tb) = (t_lo, t_hi);
     if c0.z < near {
@@ -321,7 +406,7 @@ fn draw_edge(
         cam.project(point(phi0 + half, ta)),
         cam.project(point(phi0 + half, tb)),
     ) else {
-        return out;
+        return out.splats;
     };
     let screen_len = ((s1.0 - s0.0).powi(2) + (s1.1 - s0.1).powi(2)).sqrt();
     // Cull lines wholly off screen (with a margin of the fillet's size).
@@ -337,7 +422,7 @@ fn draw_edge(
         || s0.0.min(s1.0) > w + margin
         || s0.1.min(s1.1) > h + margin
     {
-        return out;
+        return out.splats;
     }
     let steps = ((screen_len / STEP_PX).ceil() as usize).clamp(1, 1 << 16);
     let slices = ((r_px * (phi1 - phi0) / SLICE_PX).ceil() as usize).clamp(1, 256);
@@ -346,17 +431,30 @@ fn draw_edge(
     let bounds: Vec<f64> = (0..=slices)
         .map(|i| phi0 + (phi1 - phi0) * i as f64 / slices as f64)
         .collect();
+    // Normals at the slices' centres and at their sub-lines, shared by
+    // every step.
+    let centre_normals: Vec<DVec3> = (0..slices)
+        .map(|s| normal(0.5 * (bounds[s] + bounds[s + 1])))
+        .collect();
+    let sub_normals: Vec<DVec3> = (0..slices * sublines)
+        .map(|i| {
+            let (s, k) = (i / sublines, i % sublines);
+            normal(bounds[s] + (bounds[s + 1] - bounds[s]) * (k as f64 + 0.5) / sublines as f64)
+        })
+        .collect();
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
     let mut pieces = Vec::new();
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
-    // (without the factor r), and the sub-lines' weights. Lights are
-    // tested for shadow once per call, from the lit fillet point nearest
-    // the lobe's peak; each slice then uses the light and view directions
-    // at its own point (near a rim light L ≈ −V the half vector turns fast,
-    // so directions shared by the whole fillet misplace the highlight).
+    // (without the factor r), and where in the slice the specular flux
+    // sits. Lights are tested for shadow once per call, from the lit
+    // fillet point nearest the lobe's peak. Each slice takes the light's
+    // irradiance at its own point, and the integrand the light and view
+    // directions at each of its own points (near a rim light L ≈ −V the
+    // half vector turns fast across the fillet, so directions shared by
+    // the whole fillet misplace the highlight).
     let sweep = super::integral::Sweep {
         u: e.u,
         w: e.w,
@@ -412,37 +510,96 @@ fn draw_edge(
         } else {
             (bounds.clone(), 1.0)
         };
-        for s in (0..slices).filter(|&s| need[s]) {
-            let x = point(0.5 * (bounds[s] + bounds[s + 1]), t);
-            let v = cam.view_direction(x);
-            let Some(k) = projection_factor(cam, x, t_dir, v) else {
-                continue;
+        // Per needed slice: its centre point, view direction and K.
+        let slice_frame: Vec<Option<(DVec3, f64)>> = (0..slices)
+            .map(|s| {
+                if !need[s] {
+                    return None;
+                }
+                let x = at(centre_normals[s], t);
+                let v = cam.view_direction(x);
+                projection_factor(cam, x, t_dir, v).map(|k| (x, k))
+            })
+            .collect();
+        // Shading angle → the geometric angle of the fillet point.
+        let to_geometric = |phi_s: f64| {
+            if theta_s > 1e-9 {
+                phi0 + phi_s / theta_s * (phi1 - phi0)
+            } else {
+                phi_s
+            }
+        };
+        let flat = (jac - 1.0).abs() < 1e-12
+            && su.abs_diff_eq(e.u, 1e-12)
+            && sw.abs_diff_eq(e.w, 1e-12)
+            && (shade_bounds[0] - phi0).abs() < 1e-12;
+        let closed_form = matches!(
+            material.model(),
+            crate::shade::principled::Model::Blinn { .. }
+        );
+        for light in &lit {
+            // The cos^k lobe's closed form holds the directions fixed: one
+            // slice at a time, at the slice's centre. The Principled
+            // integrand takes them at every quadrature node.
+            let groups: Vec<(usize, usize)> = if closed_form {
+                (0..slices)
+                    .filter(|&s| need[s])
+                    .map(|s| (s, s + 1))
+                    .collect()
+            } else if need.iter().any(|&n| n) {
+                vec![(0, slices)]
+            } else {
+                Vec::new()
             };
-            for light in &lit {
-                let Some(inc) = light.incident(x) else {
+            for (g, g_end) in groups {
+                let xg = point(
+                    to_geometric(0.5 * (shade_bounds[g] + shade_bounds[g_end])),
+                    t,
+                );
+                let vg = cam.view_direction(xg);
+                let Some(inc_g) = light.incident(xg) else {
                     continue;
                 };
-                let q =
-                    slice_responses(su, sw, &shade_bounds[s..s + 2], inc.to_light, v, material)[0];
-                let grey = (inc.irradiance[0] + inc.irradiance[1] + inc.irradiance[2]) / 3.0;
-                for c in 0..3 {
-                    out.specular[s][c] += jac * k * inc.irradiance[c] * q.specular[c];
-                    out.diffuse[s][c] += jac * k * inc.irradiance[c] * q.diffuse[c];
-                }
-                // Where in the slice the highlight sits: the integrand at
-                // the sub-lines' angles.
-                let h = (inc.to_light + v).normalize();
-                for (k, wk) in out.sub_weights[s].iter_mut().enumerate().take(sublines) {
-                    let phi = shade_bounds[s]
-                        + (shade_bounds[s + 1] - shade_bounds[s]) * (k as f64 + 0.5)
-                            / sublines as f64;
-                    let n = phi.cos() * su + phi.sin() * sw;
-                    let (nl, nv) = (n.dot(inc.to_light), n.dot(v));
-                    let (_, sp) =
-                        material
-                            .setup(nv)
-                            .eval_cos_split(nl, nv, n.dot(h), h.dot(inc.to_light));
-                    *wk += grey * (sp[0] + sp[1] + sp[2]) * nv.max(0.0);
+                let directions = |phi_s: f64, n_s: DVec3| {
+                    // With flat faces the shading sweep is the geometric one.
+                    let n = if flat {
+                        n_s
+                    } else {
+                        normal(to_geometric(phi_s))
+                    };
+                    let x = at(n, t);
+                    let l = light.direction_from(x).unwrap_or(inc_g.to_light);
+                    (l, cam.view_direction(x))
+                };
+                let q = super::response::slice_responses_along(
+                    su,
+                    sw,
+                    &shade_bounds[g..=g_end],
+                    inc_g.to_light,
+                    vg,
+                    material,
+                    &directions,
+                );
+                for (s, q) in (g..g_end).zip(&q) {
+                    let Some((x, k)) = slice_frame[s] else {
+                        continue;
+                    };
+                    // The light's irradiance at the slice's own point.
+                    let Some(inc_s) = light.incident(x) else {
+                        continue;
+                    };
+                    let irr = inc_s.irradiance;
+                    let grey_irr = (irr[0] + irr[1] + irr[2]) / 3.0;
+                    for c in 0..3 {
+                        out.specular[s][c] += jac * k * irr[c] * q.specular[c];
+                        out.diffuse[s][c] += jac * k * irr[c] * q.diffuse[c];
+                    }
+                    // The moment in fractions of the slice's width.
+                    let grey_q = q.specular[0] + q.specular[1] + q.specular[2];
+                    let (lo, hi) = (shade_bounds[s], shade_bounds[s + 1]);
+                    let weight = jac * k * grey_irr;
+                    out.grey[s] += weight * grey_q;
+                    out.moment[s] += weight * (q.moment - lo * grey_q) / (hi - lo);
                 }
             }
         }
@@ -471,10 +628,10 @@ fn draw_edge(
         if jt_len <= 0.0 {
             continue;
         }
-        let visible: Vec<bool> = (0..slices)
-            .map(|s| {
-                let centre_phi = 0.5 * (bounds[s] + bounds[s + 1]);
-                cam.project(point(centre_phi, t))
+        let visible: Vec<bool> = centre_normals
+            .iter()
+            .map(|&n| {
+                cam.project(at(n, t))
                     .is_some_and(|(sx, sy, depth)| visible(scene, faces, e, sx, sy, depth))
             })
             .collect();
@@ -551,67 +708,91 @@ fn draw_edge(
         .collect();
 
     // Pass 3: splat every step.
+    let (width_px, height_px) = (cam.width, cam.height);
     for st in &step_list {
         let (t, view, c_mid, n_s) = (st.t, st.view, st.c_mid, st.n_s);
+        out.begin_step();
         let (k0, k1, f) = bracket(t);
         let lights = match (&node_light[k0], &node_light[k1]) {
             (Some(l0), Some(l1)) => Some((l0, l1)),
             _ => None,
         };
+        let (t_start, t_end) = (t - 0.5 * dt, t + 0.5 * dt);
         for (s, (l0, l1)) in (0..slices)
             .filter(|&s| st.visible[s])
             .filter_map(|s| lights.map(|l| (s, l)))
         {
-            let mix3 = |a: [f64; 3], b: [f64; 3]| {
-                [0, 1, 2].map(|c| (a[c] * (1.0 - f) + b[c] * f) * e.radius)
-            };
+            let mix = |a: f64, b: f64| a * (1.0 - f) + b * f;
+            let mix3 = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|c| mix(a[c], b[c]) * e.radius);
             let spec = mix3(l0.specular[s], l1.specular[s]);
             let diff = mix3(l0.diffuse[s], l1.diffuse[s]);
-            let weights: Vec<f64> = (0..sublines)
-                .map(|k| l0.sub_weights[s][k] * (1.0 - f) + l1.sub_weights[s][k] * f)
-                .collect();
+            let grey = mix(l0.grey[s], l1.grey[s]);
+            let centroid = if grey > 0.0 {
+                mix(l0.moment[s], l1.moment[s]) / grey
+            } else {
+                0.5
+            };
+            let shares = sub_shares(centroid, sublines);
             // The fillet's own coverage: its projected width at this step.
-            let xs = point(0.5 * (bounds[s] + bounds[s + 1]), t);
+            let xs = at(centre_normals[s], t);
             let vs = cam.view_direction(xs);
             let width = projection_factor(cam, xs, t_dir, vs).map_or(0.0, |k| {
                 e.radius * k * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], vs)
             });
+            if width <= 0.0 && spec.iter().chain(&diff).all(|&v| v <= 0.0) {
+                continue;
+            }
             // The slice as `sublines` lines across its width: the specular
-            // flux shared by the integrand's weights there, the diffuse
-            // flux and the coverage evenly. A slice that straddles a pixel
+            // flux shared by where it sits in the slice, the diffuse flux
+            // and the coverage evenly. A slice that straddles a pixel
             // boundary then splits its flux as the surface does.
-            let total_weight: f64 = weights.iter().sum();
-            for k in 0..sublines {
-                let phi =
-                    bounds[s] + (bounds[s + 1] - bounds[s]) * (k as f64 + 0.5) / sublines as f64;
-                let share = if total_weight > 0.0 {
-                    weights[k] / total_weight
-                } else {
-                    1.0 / sublines as f64
-                };
-                let even = 1.0 / sublines as f64;
-                let spec = spec.map(|v| v * share);
-                let diff = diff.map(|v| v * even);
-                let area = width * even;
-                if area <= 0.0 && spec.iter().chain(&diff).all(|&v| v <= 0.0) {
-                    continue;
+            let even = 1.0 / sublines as f64;
+            let mut ends_buf = [None; MAX_SUBLINES];
+            for (k, end) in ends_buf.iter_mut().enumerate().take(sublines) {
+                let n = sub_normals[s * sublines + k];
+                *end = cam.project(at(n, t_start)).zip(cam.project(at(n, t_end)));
+            }
+            let ends = &ends_buf[..sublines];
+            let one_pixel = ends.iter().try_fold(None, |seen: Option<u32>, ends| {
+                let (a, b) = (*ends)?;
+                let (pa, pb) = (
+                    pixel_of(a, width_px, height_px)?,
+                    pixel_of(b, width_px, height_px)?,
+                );
+                (pa == pb && seen.is_none_or(|p| p == pa)).then_some(Some(pa))
+            });
+            if let Some(Some(pixel)) = one_pixel {
+                // Every sub-line lies inside one pixel: one splat.
+                let (mut spec_len, mut even_len) = (0.0, 0.0);
+                for (k, ends) in ends.iter().enumerate() {
+                    let (a, b) = ends.expect("checked above");
+                    let l = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+                    spec_len += shares[k] * l;
+                    even_len += even * l;
                 }
-                let (Some(a), Some(b)) = (
-                    cam.project(point(phi, t - 0.5 * dt)),
-                    cam.project(point(phi, t + 0.5 * dt)),
-                ) else {
+                out.add(
+                    pixel,
+                    spec.map(|v| v * spec_len),
+                    diff.map(|v| v * even_len),
+                    width * even_len,
+                    0.0,
+                );
+                continue;
+            }
+            for (k, ends) in ends.iter().enumerate() {
+                let Some((a, b)) = *ends else {
                     continue;
                 };
                 pieces.clear();
-                clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
+                clip_to_pixels([a.0, a.1], [b.0, b.1], width_px, height_px, &mut pieces);
                 for &(pixel, l) in &pieces {
-                    out.push(Splat {
+                    out.add(
                         pixel,
-                        rgb: spec.map(|v| (v * l) as f32),
-                        diffuse: diff.map(|v| (v * l) as f32),
-                        area: (area * l) as f32,
-                        cut: 0.0,
-                    });
+                        spec.map(|v| v * shares[k] * l),
+                        diff.map(|v| v * even * l),
+                        width * even * l,
+                        0.0,
+                    );
                 }
             }
         }
@@ -636,26 +817,29 @@ fn draw_edge(
                 if !visible(scene, faces, e, sx, sy, depth) {
                     continue;
                 }
-                let (Some(a), Some(b)) =
-                    (cam.project(at(t - 0.5 * dt)), cam.project(at(t + 0.5 * dt)))
-                else {
+                let (Some(a), Some(b)) = (cam.project(at(t_start)), cam.project(at(t_end))) else {
                     continue;
                 };
+                let cut = width_px / parts as f64;
+                if let (Some(pa), Some(pb)) = (
+                    pixel_of(a, cam.width, cam.height),
+                    pixel_of(b, cam.width, cam.height),
+                ) {
+                    if pa == pb {
+                        let l = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+                        out.add(pa, [0.0; 3], [0.0; 3], 0.0, cut * l);
+                        continue;
+                    }
+                }
                 pieces.clear();
                 clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
                 for &(pixel, l) in &pieces {
-                    out.push(Splat {
-                        pixel,
-                        rgb: [0.0; 3],
-                        diffuse: [0.0; 3],
-                        area: 0.0,
-                        cut: (width_px / parts as f64 * l) as f32,
-                    });
+                    out.add(pixel, [0.0; 3], [0.0; 3], 0.0, cut * l);
                 }
             }
         }
     }
-    out
+    out.splats
 }
 
 /// Render the edge layer.
@@ -731,6 +915,46 @@ pub fn render_edges(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sub-line shares are the cell integrals of a non-negative density
+    /// on [0, 1] with the slice's flux and first moment: they sum to one,
+    /// their moment (each cell's own centroid, by a fine midpoint rule of
+    /// the same density) is `c`, and c = ½ is the even split.
+    #[test]
+    fn sub_line_shares_keep_flux_and_moment() {
+        for n in 1..=MAX_SUBLINES {
+            for i in 0..=100 {
+                let c = i as f64 / 100.0;
+                let shares = sub_shares(c, n);
+                let sum: f64 = shares.iter().sum();
+                assert!((sum - 1.0).abs() < 1e-12, "n {n} c {c}: sum {sum}");
+                assert!(shares.iter().all(|&s| s >= 0.0), "n {n} c {c}: {shares:?}");
+                assert!(shares[n..].iter().all(|&s| s == 0.0));
+                if n > 1 && (0.01..=0.99).contains(&c) {
+                    // The density itself, from the shares of a fine split.
+                    let fine = 2000;
+                    let mut moment = 0.0;
+                    let mut prev = 0.0;
+                    for k in 0..fine {
+                        let x1 = (k + 1) as f64 / fine as f64;
+                        // ∫ p over [0, x1] from the n-cell shares is exact
+                        // only at cell ends: use the closed form instead.
+                        let cum = cumulative_share(c, x1);
+                        moment += (cum - prev) * (k as f64 + 0.5) / fine as f64;
+                        prev = cum;
+                    }
+                    assert!((moment - c).abs() < 1e-4, "n {n} c {c}: moment {moment}");
+                    for (k, s) in shares.iter().take(n).enumerate() {
+                        let cell = cumulative_share(c, (k + 1) as f64 / n as f64)
+                            - cumulative_share(c, k as f64 / n as f64);
+                        assert!((s - cell).abs() < 1e-12);
+                    }
+                }
+            }
+            let even = sub_shares(0.5, n);
+            assert!(even[..n].iter().all(|&s| (s - 1.0 / n as f64).abs() < 1e-12));
+        }
+    }
 
     #[test]
     fn pixel_clipping_conserves_length() {

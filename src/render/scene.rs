@@ -171,6 +171,17 @@ fn smoothstep(t: f64) -> f64 {
 }
 
 impl Light {
+    /// The unit direction from `p` towards the light (the sun's is the
+    /// same everywhere), without the irradiance [`Light::incident`] adds.
+    pub fn direction_from(&self, p: DVec3) -> Option<DVec3> {
+        match self {
+            Light::Point { position, .. } | Light::Spot { position, .. } => {
+                (*position - p).try_normalize()
+            }
+            Light::Sun { direction, .. } => Some(-*direction),
+        }
+    }
+
     /// The light arriving at `p`, or `None` where it sends nothing.
     pub fn incident(&self, p: DVec3) -> Option<Incident> {
         match self {
