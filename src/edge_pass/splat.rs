@@ -129,7 +129,11 @@ fn sub_shares(c: f64, n: usize) -> [f64; MAX_SUBLINES] {
 
 /// ∫ p over [0, x] for the density of [`sub_shares`] with mean `c`.
 fn cumulative_share(c: f64, x: f64) -> f64 {
-    let c = if c.is_finite() { c.clamp(0.0, 1.0) } else { 0.5 };
+    let c = if c.is_finite() {
+        c.clamp(0.0, 1.0)
+    } else {
+        0.5
+    };
     if c < 0.5 {
         // The mirror image of the density with mean 1 − c.
         return 1.0 - cumulative_share(1.0 - c, 1.0 - x);
@@ -952,7 +956,9 @@ mod tests {
                 }
             }
             let even = sub_shares(0.5, n);
-            assert!(even[..n].iter().all(|&s| (s - 1.0 / n as f64).abs() < 1e-12));
+            assert!(even[..n]
+                .iter()
+                .all(|&s| (s - 1.0 / n as f64).abs() < 1e-12));
         }
     }
 

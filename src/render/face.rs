@@ -302,14 +302,42 @@ struct Shaded {
     normal: DVec3,
 }
 
-/// Shade triangle `tri` where the ray through (x, y) meets it.
-fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f64) -> Shaded {
-    shade_lit(scene, bvh, prepared, tri, x, y, None)
+/// What a pixel's base samples agreed on about the lights (the first 64):
+/// bit i of `known` set when every base sample saw light i the same way,
+/// bit i of `lit` then telling which way. A finer sample of the pixel casts
+/// shadow rays only to the other lights: a shadow boundary of one light
+/// does not make the others' rays worth casting again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct KnownLights {
+    lit: u64,
+    known: u64,
 }
 
-/// [`shade`], with the lights that reach the point known (`known_lit`, bit
-/// i for light i, as [`Shaded::lit`]) when every base sample of the pixel
-/// agreed: then only lights past the 64th cast a shadow ray.
+impl KnownLights {
+    /// Nothing known: every light casts a ray.
+    const NONE: KnownLights = KnownLights { lit: 0, known: 0 };
+
+    /// What every one of `shaded` agrees on.
+    fn agreed(shaded: &[ShadedSample]) -> KnownLights {
+        let mut samples = shaded.iter().flatten();
+        let Some((first, _, _)) = samples.next() else {
+            return KnownLights::NONE;
+        };
+        let differ = samples.fold(0u64, |d, (s, _, _)| d | (s.lit ^ first.lit));
+        KnownLights {
+            lit: first.lit,
+            known: !differ,
+        }
+    }
+}
+
+/// Shade triangle `tri` where the ray through (x, y) meets it.
+fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f64) -> Shaded {
+    shade_lit(scene, bvh, prepared, tri, x, y, KnownLights::NONE)
+}
+
+/// [`shade`], with some lights' visibility known (`known`): only the
+/// others cast a shadow ray.
 fn shade_lit(
     scene: &Scene,
     bvh: &Bvh,
@@ -317,7 +345,7 @@ fn shade_lit(
     tri: u32,
     x: f64,
     y: f64,
-    known_lit: Option<u64>,
+    known: KnownLights,
 ) -> Shaded {
     let cam = &scene.camera;
     let (o, d) = cam.ray(x, y);
@@ -379,9 +407,10 @@ fn shade_lit(
         } else {
             f64::INFINITY
         };
-        let occluded = match known_lit {
-            Some(mask) if i < 64 => mask & (1 << i) == 0,
-            _ => bvh.occluded(origin, l, reach, &[tri]),
+        let occluded = if i < 64 && known.known & (1 << i) != 0 {
+            known.lit & (1 << i) == 0
+        } else {
+            bvh.occluded(origin, l, reach, &[tri])
         };
         if occluded {
             continue;
@@ -470,7 +499,7 @@ fn exact_pixel(
     py: usize,
     base: Option<&[ShadedSample]>,
     n1: usize,
-    known_lit: Option<u64>,
+    known: KnownLights,
 ) -> Option<PixelOut> {
     let (fx, fy) = (px as f64, py as f64);
     let covers: Vec<CoverTri> = bin
@@ -489,11 +518,7 @@ fn exact_pixel(
                 .map(|(k, &(id, key))| {
                     (id != u32::MAX).then(|| {
                         let (x, y) = sample_position(px, py, k, n1);
-                        (
-                            shade_lit(scene, bvh, prepared, id, x, y, known_lit),
-                            id,
-                            key,
-                        )
+                        (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
                     })
                 })
                 .collect::<Vec<_>>();
@@ -779,22 +804,22 @@ pub fn render_faces(
                     if !mixed && base[0].0 == u32::MAX {
                         continue;
                     }
-                    let shade_set = |samples: &[(u32, f64)], n: usize| {
+                    let shade_set = |samples: &[(u32, f64)], n: usize, known: KnownLights| {
                         samples
                             .iter()
                             .enumerate()
                             .map(|(k, &(id, key))| {
                                 (id != u32::MAX).then(|| {
                                     let (x, y) = sample_position(px, py, k, n);
-                                    (shade(scene, bvh, prepared, id, x, y), id, key)
+                                    (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
                                 })
                             })
                             .collect::<Vec<_>>()
                     };
-                    let mut shaded = shade_set(base, n0);
+                    let mut shaded = shade_set(base, n0, KnownLights::NONE);
                     let mut n = n0;
-                    let lit: Vec<u64> = shaded.iter().flatten().map(|s| s.0.lit).collect();
-                    let shadow_mixed = lit.iter().any(|&m| m != lit[0]);
+                    let agreed = KnownLights::agreed(&shaded);
+                    let shadow_mixed = agreed.known != u64::MAX;
                     let steep_pixel = steep(&shaded);
                     if (mixed || shadow_mixed || steep_pixel) && n1 > n0 {
                         // Exact coverage where it can be solved: each
@@ -815,7 +840,7 @@ pub fn render_faces(
                                 Some(&shaded)
                             },
                             n1,
-                            (!shadow_mixed).then(|| lit.first().copied().unwrap_or(0)),
+                            agreed,
                         ) {
                             r.refined += 1;
                             r.radiance[local] = parts.radiance;
@@ -829,7 +854,7 @@ pub fn render_faces(
                     if shadow_mixed && n1 > n0 {
                         // A shadow boundary: shade every fine sample.
                         let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
-                        shaded = shade_set(&fine, n1);
+                        shaded = shade_set(&fine, n1, agreed);
                         n = n1;
                         r.refined += 1;
                     } else if mixed && n1 > n0 {
