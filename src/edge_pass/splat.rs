@@ -435,17 +435,11 @@ fn draw_edge(
     let bounds: Vec<f64> = (0..=slices)
         .map(|i| phi0 + (phi1 - phi0) * i as f64 / slices as f64)
         .collect();
-    // Normals at the slices' centres and at their sub-lines, shared by
-    // every step.
+    // Normals at the slices' centres and bounds, shared by every step.
     let centre_normals: Vec<DVec3> = (0..slices)
         .map(|s| normal(0.5 * (bounds[s] + bounds[s + 1])))
         .collect();
-    let sub_normals: Vec<DVec3> = (0..slices * sublines)
-        .map(|i| {
-            let (s, k) = (i / sublines, i % sublines);
-            normal(bounds[s] + (bounds[s + 1] - bounds[s]) * (k as f64 + 0.5) / sublines as f64)
-        })
-        .collect();
+    let bound_normals: Vec<DVec3> = bounds.iter().map(|&b| normal(b)).collect();
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
@@ -716,6 +710,7 @@ fn draw_edge(
     for st in &step_list {
         let (t, view, c_mid, n_s) = (st.t, st.view, st.c_mid, st.n_s);
         out.begin_step();
+        let mut bound_ends: Vec<Option<Option<_>>> = vec![None; slices + 1];
         let (k0, k1, f) = bracket(t);
         let lights = match (&node_light[k0], &node_light[k1]) {
             (Some(l0), Some(l1)) => Some((l0, l1)),
@@ -751,20 +746,37 @@ fn draw_edge(
             // and the coverage evenly. A slice that straddles a pixel
             // boundary then splits its flux as the surface does.
             let even = 1.0 / sublines as f64;
+            // The slice's bound lines on screen; its sub-lines lie between
+            // them (the arc between two bounds departs from their chord by
+            // r(1 − cos(Δφ/2)), under 1e-3 of a slice's width).
+            let mut bound_line = |i: usize| {
+                *bound_ends[i].get_or_insert_with(|| {
+                    let n = bound_normals[i];
+                    cam.project(at(n, t_start)).zip(cam.project(at(n, t_end)))
+                })
+            };
+            let (Some(lo), Some(hi)) = (bound_line(s), bound_line(s + 1)) else {
+                continue;
+            };
             let mut ends_buf = [None; MAX_SUBLINES];
             for (k, end) in ends_buf.iter_mut().enumerate().take(sublines) {
-                let n = sub_normals[s * sublines + k];
-                *end = cam.project(at(n, t_start)).zip(cam.project(at(n, t_end)));
+                let f = (k as f64 + 0.5) / sublines as f64;
+                let mix = |a: (f64, f64, f64), b: (f64, f64, f64)| {
+                    (
+                        a.0 + (b.0 - a.0) * f,
+                        a.1 + (b.1 - a.1) * f,
+                        a.2 + (b.2 - a.2) * f,
+                    )
+                };
+                *end = Some((mix(lo.0, hi.0), mix(lo.1, hi.1)));
             }
             let ends = &ends_buf[..sublines];
-            let one_pixel = ends.iter().try_fold(None, |seen: Option<u32>, ends| {
-                let (a, b) = (*ends)?;
-                let (pa, pb) = (
-                    pixel_of(a, width_px, height_px)?,
-                    pixel_of(b, width_px, height_px)?,
-                );
-                (pa == pb && seen.is_none_or(|p| p == pa)).then_some(Some(pa))
-            });
+            // The four corners in one pixel hold every sub-line there.
+            let corners = [lo.0, lo.1, hi.0, hi.1].map(|p| pixel_of(p, width_px, height_px));
+            let one_pixel = match corners {
+                [Some(p), ..] if corners.iter().all(|&c| c == Some(p)) => Some(Some(p)),
+                _ => None,
+            };
             if let Some(Some(pixel)) = one_pixel {
                 // Every sub-line lies inside one pixel: one splat.
                 let (mut spec_len, mut even_len) = (0.0, 0.0);

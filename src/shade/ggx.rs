@@ -243,12 +243,19 @@ pub fn multiscatter_factor_coloured(mu_o: f64, alpha: f64, fss: f64) -> f64 {
     )
 }
 
-/// [`multiscatter_factor_coloured`] from E and E_avg already looked up.
+/// [`multiscatter_factor_coloured`] from E and E_avg already looked up:
+/// 1 + F_ms (1 − E)/E.
 #[inline]
 pub fn multiscatter_from(e: f64, e_avg: f64, fss: f64) -> f64 {
     let e = e.max(1e-6);
-    let fms = fss * e_avg / (1.0 - fss * (1.0 - e_avg));
-    1.0 + fms * (1.0 - e) / e
+    1.0 + multiscatter_fms(e_avg, fss) * (1.0 - e) / e
+}
+
+/// F_ms = F_ss E_avg / (1 − F_ss (1 − E_avg)), the part of the
+/// multiscatter factor that does not depend on the view.
+#[inline]
+pub fn multiscatter_fms(e_avg: f64, fss: f64) -> f64 {
+    fss * e_avg / (1.0 - fss * (1.0 - e_avg))
 }
 
 /// The multiscatter compensation factor of a white (F = 1) lobe: 1/E(μo, α).

@@ -173,13 +173,16 @@ impl Material {
                 *v = fresnel_factor(k as f64 / n_s, alpha, IOR);
             }
         }
+        let f0_metal = self.base_color.map(|c| c.clamp(0.0, 1.0));
+        let e_avg = ggx::average_albedo_lookup(alpha);
         Prepared {
             model,
             alpha,
             metallic: self.metallic.clamp(0.0, 1.0),
-            f0_metal: self.base_color.map(|c| c.clamp(0.0, 1.0)),
+            f0_metal,
             base: self.base_color.map(|c| c.max(0.0)),
-            e_avg: ggx::average_albedo_lookup(alpha),
+            fms_metal: f0_metal.map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
+            fms_dielectric: ggx::multiscatter_fms(e_avg, dielectric_fss(IOR)),
             e_row,
             s_row,
         }
@@ -194,7 +197,10 @@ pub struct Prepared {
     pub(crate) metallic: f64,
     pub(crate) f0_metal: [f64; 3],
     base: [f64; 3],
-    e_avg: f64,
+    /// F_ms of the multiscatter factor 1 + F_ms (1 − E)/E, per channel of
+    /// the metal and for the dielectric (they do not depend on the view).
+    fms_metal: [f64; 3],
+    fms_dielectric: f64,
     /// E(μ) at μ = k/31 for this α (exact bilinear-table values).
     e_row: [f64; ggx::TABLE_SIZE],
     /// s(μ) at μ = k/15 for this α and IOR 1.5.
@@ -221,16 +227,17 @@ impl Prepared {
         let (metal_ms, dielectric_ms, diffuse_weight) = match self.model {
             Model::Principled => {
                 let e = row_lookup(&self.e_row, mu);
-                let e_avg = self.e_avg;
+                // (1 − E)/E, shared by every multiscatter factor.
+                let lost = (1.0 - e.max(1e-6)) / e.max(1e-6);
                 let metal_ms = if metallic > 0.0 {
-                    f0_metal.map(|c| ggx::multiscatter_from(e, e_avg, c + (1.0 - c) / 21.0))
+                    self.fms_metal.map(|fms| 1.0 + fms * lost)
                 } else {
                     [1.0; 3]
                 };
                 if metallic >= 1.0 {
                     (metal_ms, 1.0, 0.0)
                 } else {
-                    let dielectric_ms = ggx::multiscatter_from(e, e_avg, dielectric_fss(IOR));
+                    let dielectric_ms = 1.0 + self.fms_dielectric * lost;
                     // The layer albedo: E (1 + F_ms (1 − E)/E) mix(F0, 1, s).
                     let s = row_lookup(&self.s_row, mu);
                     let layer = e * dielectric_ms * (f0 + (1.0 - f0) * s);
