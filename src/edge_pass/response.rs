@@ -9,10 +9,14 @@
 //! intensity I at distance d then gives the flux per pixel of line length
 //! S_e = (I r / d²) K Q, K the projection factor (physics notes §2).
 //!
-//! Quadrature: 16-point Gauss–Legendre on pieces cut at the lobe's peak
-//! φ_H and at φ_H ± w·2^k (w = α/|H⊥| the lobe's width), and where N·V
-//! crosses a node of the BSDF's tables near the peak. For the cos^k lobe the
-//! specular part is the closed form of [`super::blinn`].
+//! Quadrature: Gauss–Legendre on pieces cut at the lobe's peak φ_H and at
+//! φ_H ± w·2^k (w = α/|H⊥| the lobe's width), at geometric steps from the
+//! ends of the visible range, and where N·V crosses a node of the BSDF's
+//! tables near the peak; each piece's order comes from its distance to the
+//! integrand's singularities. Slice bounds are not cuts: a piece that they
+//! cross is split by integrating its interpolating polynomial at the
+//! rule's nodes (a Legendre series). For the cos^k lobe the specular part
+//! is the closed form of [`super::blinn`].
 
 use std::f64::consts::PI;
 use std::sync::OnceLock;
@@ -79,6 +83,67 @@ fn nodes_for(lo: f64, hi: f64, poles: &[(f64, f64)]) -> &'static [(f64, f64)] {
     };
     let n = n.max(smooth).clamp(3.0, MAX_NODES as f64) as usize;
     &rules()[n - 1]
+}
+
+/// Diffuse (3), specular (3) and the specular moment: what a piece sums.
+const QUANTITIES: usize = 7;
+
+/// The polynomial through a piece's values at the n nodes of its
+/// Gauss–Legendre rule on [0, 1], as a Legendre series in ξ = 2x − 1:
+/// p = Σ c_k P_k(ξ), c_k = (2k + 1)/2 Σ_i W_i f_i P_k(ξ_i) (exact for the
+/// interpolant, the rule being exact to degree 2n − 1), W_i = 2 w_i.
+struct LegendreSeries {
+    coefficients: [[f64; QUANTITIES]; MAX_NODES],
+    n: usize,
+}
+
+impl LegendreSeries {
+    fn new(rule: &[(f64, f64)], values: &[[f64; QUANTITIES]]) -> Self {
+        let n = rule.len();
+        let mut coefficients = [[0.0; QUANTITIES]; MAX_NODES];
+        for (&(x, w), f) in rule.iter().zip(values) {
+            let xi = 2.0 * x - 1.0;
+            let (mut p_prev, mut p) = (0.0, 1.0);
+            for (k, ck) in coefficients.iter_mut().enumerate().take(n) {
+                let scale = (2 * k + 1) as f64 / 2.0 * (2.0 * w);
+                for (c, fv) in ck.iter_mut().zip(f) {
+                    *c += scale * fv * p;
+                }
+                // P_{k+1} = ((2k + 1) ξ P_k − k P_{k−1}) / (k + 1).
+                let next = ((2 * k + 1) as f64 * xi * p - k as f64 * p_prev) / (k + 1) as f64;
+                p_prev = p;
+                p = next;
+            }
+        }
+        LegendreSeries { coefficients, n }
+    }
+
+    /// ∫ p over x in [0, to], in units of x (∫ over ξ from −1 halved):
+    /// ∫_{−1}^{ξ} P_0 = ξ + 1, ∫_{−1}^{ξ} P_k = (P_{k+1} − P_{k−1})/(2k + 1).
+    fn integral_to(&self, to: f64) -> [f64; QUANTITIES] {
+        let xi = 2.0 * to - 1.0;
+        // P_0 .. P_n at ξ.
+        let mut p = [0.0; MAX_NODES + 1];
+        p[0] = 1.0;
+        if self.n >= 1 {
+            p[1] = xi;
+        }
+        for k in 1..self.n {
+            p[k + 1] = ((2 * k + 1) as f64 * xi * p[k] - k as f64 * p[k - 1]) / (k + 1) as f64;
+        }
+        let mut out = [0.0; QUANTITIES];
+        for k in 0..self.n {
+            let integral = if k == 0 {
+                xi + 1.0
+            } else {
+                (p[k + 1] - p[k - 1]) / (2 * k + 1) as f64
+            };
+            for (o, c) in out.iter_mut().zip(&self.coefficients[k]) {
+                *o += 0.5 * c * integral;
+            }
+        }
+        out
+    }
 }
 
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
@@ -205,11 +270,6 @@ pub fn slice_responses_along(
             step *= 2.0;
         }
     }
-    for &s in bounds {
-        if s > a && s < b {
-            cuts.push(s);
-        }
-    }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
     let poles = [(peak, width), (a, end_width), (b, end_width)];
@@ -234,24 +294,72 @@ pub fn slice_responses_along(
         let (d, s) = setup.eval_cos_split(nl, nv, nh, hl);
         (d.map(|x| x * nv), s.map(|x| x * nv))
     };
+    // The pieces are cut where the integrand needs it, not at the slices'
+    // bounds: a piece that a bound crosses is split by integrating the
+    // polynomial that interpolates it at its Gauss–Legendre nodes (its
+    // Legendre series), which converges as fast as the rule does.
     let mut slice = 0usize;
+    let mut values = [[0.0f64; QUANTITIES]; MAX_NODES];
     for pair in cuts.windows(2) {
         let (lo, hi) = (pair[0], pair[1]);
-        let mid = 0.5 * (lo + hi);
-        while slice + 1 < bounds.len() - 1 && mid > bounds[slice + 1] {
-            slice += 1;
-        }
         let len = hi - lo;
-        let o = &mut out[slice];
-        for &(x, wgt) in nodes_for(lo, hi, &poles) {
+        let rule = nodes_for(lo, hi, &poles);
+        for (v, &(x, _)) in values.iter_mut().zip(rule) {
             let phi = lo + x * len;
             let (d, s) = integrand(phi);
-            for c in 0..3 {
-                o.diffuse[c] += wgt * len * d[c];
-                o.specular[c] += wgt * len * s[c];
-            }
-            o.moment += wgt * len * phi * (s[0] + s[1] + s[2]);
+            *v = [
+                d[0],
+                d[1],
+                d[2],
+                s[0],
+                s[1],
+                s[2],
+                phi * (s[0] + s[1] + s[2]),
+            ];
         }
+        let values = &values[..rule.len()];
+        while slice + 1 < bounds.len() - 1 && lo >= bounds[slice + 1] {
+            slice += 1;
+        }
+        let mut add = |slice: usize, q: [f64; QUANTITIES]| {
+            let o = &mut out[slice];
+            for c in 0..3 {
+                o.diffuse[c] += q[c];
+                o.specular[c] += q[3 + c];
+            }
+            o.moment += q[6];
+        };
+        if slice + 1 >= bounds.len() - 1 || hi <= bounds[slice + 1] {
+            // The whole piece lies in one slice: the rule itself.
+            let mut q = [0.0; QUANTITIES];
+            for (v, &(_, wgt)) in values.iter().zip(rule) {
+                for (qk, vk) in q.iter_mut().zip(v) {
+                    *qk += wgt * len * vk;
+                }
+            }
+            add(slice, q);
+            continue;
+        }
+        let series = LegendreSeries::new(rule, values);
+        let mut from = 0.0;
+        let mut done = [0.0; QUANTITIES];
+        while slice + 1 < bounds.len() - 1 && bounds[slice + 1] < hi {
+            let to = (bounds[slice + 1] - lo) / len;
+            let upto = series.integral_to(to);
+            add(
+                slice,
+                [0, 1, 2, 3, 4, 5, 6].map(|k| (upto[k] - done[k]) * len),
+            );
+            done = upto;
+            from = to;
+            slice += 1;
+        }
+        let _ = from;
+        let whole = series.integral_to(1.0);
+        add(
+            slice,
+            [0, 1, 2, 3, 4, 5, 6].map(|k| (whole[k] - done[k]) * len),
+        );
     }
     if let Model::Blinn { exponent } = model {
         // (k + 2)/(8π) F Σ weights ∫ (|H⊥| cos(φ − φ_H))^k dφ per slice,
@@ -440,6 +548,93 @@ mod tests {
         assert!(checked > 300, "only {checked} configurations lit");
         eprintln!("sweep integral: worst relative error {worst:e} over {checked} configurations");
         assert!(worst <= 1e-4, "worst relative error {worst:e}");
+    }
+
+    /// Each slice's share, not only their sum: the renderer cuts a sweep
+    /// into slices about 0.05 px wide, much narrower than the pieces the
+    /// integrand needs, and a piece that slice bounds cross is split by
+    /// its interpolating polynomial. Against adaptive quadrature of each
+    /// slice, over roughness 0.05–1, turning angles 30°–150° and 36
+    /// light/view pairs, in 40 slices: every slice's specular part and
+    /// first moment within 1e-5 of the whole sweep's (the worst cases are
+    /// printed).
+    #[test]
+    fn each_slice_matches_adaptive_quadrature() {
+        use crate::edge_pass::integral::tests::adaptive;
+        let (mut worst, mut worst_moment, mut checked) = (0.0f64, 0.0f64, 0);
+        for rho in [0.05f64, 0.1, 0.3, 0.6, 1.0] {
+            let m = Material {
+                base_color: [0.9, 0.6, 0.3],
+                metallic: 1.0,
+                roughness: rho,
+                emission: [0.0; 3],
+            };
+            let pm = m.prepare(Model::Principled);
+            for turn_deg in [30.0f64, 90.0, 150.0] {
+                let turn = turn_deg.to_radians();
+                let (u, w) = (DVec3::X, DVec3::Y);
+                for i in 0..6 {
+                    for j in 0..6 {
+                        let l = dir(0.3 + 0.45 * i as f64, 0.2 + 1.1 * j as f64);
+                        let v = dir(1.4 - 0.2 * j as f64, 1.7 + 0.9 * i as f64);
+                        let n = 40;
+                        let bounds: Vec<f64> =
+                            (0..=n).map(|k| turn * k as f64 / n as f64).collect();
+                        let slices = slice_responses(u, w, &bounds, l, v, &pm);
+                        let sweep = Sweep {
+                            u,
+                            w,
+                            phi: [0.0, turn],
+                        };
+                        let Some((a, b)) = visible_range(&sweep, l, v) else {
+                            continue;
+                        };
+                        let h = (l + v).normalize();
+                        // The specular part per channel, times N·V.
+                        let spec = |phi: f64| {
+                            let n = phi.cos() * u + phi.sin() * w;
+                            let (nl, nv) = (n.dot(l), n.dot(v));
+                            if nl <= 0.0 || nv <= 0.0 {
+                                return [0.0; 3];
+                            }
+                            let (_, s) = pm.setup(nv).eval_cos_split(nl, nv, n.dot(h), h.dot(l));
+                            s.map(|x| x * nv)
+                        };
+                        let f = |phi: f64| spec(phi)[0];
+                        let g = |phi: f64| phi * spec(phi).iter().sum::<f64>();
+                        let whole = adaptive(&f, a, b, 1e-11, 30);
+                        let whole_moment = adaptive(&g, a, b, 1e-11, 30).abs();
+                        if whole <= 1e-12 || whole_moment <= 1e-12 {
+                            continue;
+                        }
+                        for (k, slice) in slices.iter().enumerate() {
+                            let (lo, hi) = (bounds[k].max(a), bounds[k + 1].min(b));
+                            let (f_ref, g_ref) = if hi > lo {
+                                (
+                                    adaptive(&f, lo, hi, 1e-11, 30),
+                                    adaptive(&g, lo, hi, 1e-11, 30),
+                                )
+                            } else {
+                                (0.0, 0.0)
+                            };
+                            worst = worst.max((slice.specular[0] - f_ref).abs() / whole);
+                            worst_moment =
+                                worst_moment.max((slice.moment - g_ref).abs() / whole_moment);
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 150, "only {checked} configurations lit");
+        eprintln!(
+            "slices: worst error {worst:e} (moment {worst_moment:e}) of the whole sweep's, over {checked} configurations"
+        );
+        assert!(worst <= 1e-5, "worst slice error {worst:e} of the whole");
+        assert!(
+            worst_moment <= 1e-5,
+            "worst slice moment error {worst_moment:e} of the whole"
+        );
     }
 
     #[test]
