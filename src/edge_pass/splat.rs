@@ -35,8 +35,6 @@
 //! the other fillet's tangent length r' tan(θ'/2) / sin(angle): the corner
 //! patch itself is not drawn.
 
-use std::collections::HashMap;
-
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -211,20 +209,38 @@ pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
             (p.z * s).round() as i64,
         )
     };
-    let mut at: HashMap<(i64, i64, i64), Vec<(usize, usize)>> = HashMap::new();
-    for (i, e) in edges.iter().enumerate() {
-        at.entry(q(e.p0)).or_default().push((i, 0));
-        at.entry(q(e.p1)).or_default().push((i, 1));
+    // Every edge end under its vertex key, sorted: each vertex's ends are
+    // then one run (sort, not a hash map: 1.2M ends at 1M triangles).
+    let mut ends: Vec<((i64, i64, i64), u32, u8)> = edges
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(i, e)| [(q(e.p0), i as u32, 0u8), (q(e.p1), i as u32, 1u8)])
+        .collect();
+    ends.par_sort_unstable();
+    // The run of ends at each edge end (index 2i + end).
+    let mut run_of = vec![(0u32, 0u32); 2 * edges.len()];
+    let mut start = 0;
+    while start < ends.len() {
+        let mut stop = start + 1;
+        while stop < ends.len() && ends[stop].0 == ends[start].0 {
+            stop += 1;
+        }
+        for &(_, i, end) in &ends[start..stop] {
+            run_of[2 * i as usize + end as usize] = (start as u32, stop as u32);
+        }
+        start = stop;
     }
     edges
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, e)| {
             let len = (e.p1 - e.p0).length();
             let mut out = [0.0; 2];
             for (end, (p, other_end)) in [(e.p0, e.p1), (e.p1, e.p0)].into_iter().enumerate() {
                 let dir = (other_end - p) / len.max(1e-300);
-                for &(j, jend) in at.get(&q(p)).map(Vec::as_slice).unwrap_or(&[]) {
+                let (lo, hi) = run_of[2 * i + end];
+                for &(_, j, jend) in &ends[lo as usize..hi as usize] {
+                    let j = j as usize;
                     if j == i {
                         continue;
                     }
