@@ -205,7 +205,9 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
         .par_iter()
         .map(|p| cam.to_camera(p.as_dvec3()))
         .collect();
-    let build = |id: u32, c: [DVec3; 3], out: &mut Vec<ScreenTri>| {
+    // A triangle gives at most two on screen (a quad clipped at the near
+    // plane, as a fan): no allocation per triangle.
+    let build = |id: u32, c: [DVec3; 3], out: &mut [Option<ScreenTri>; 2]| {
         let corner = scene.positions[scene.triangles[id as usize][0] as usize].as_dvec3();
         let front = scene.face_normals[id as usize]
             .as_dvec3()
@@ -239,7 +241,8 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
         if x1 < 0.0 || y1 < 0.0 || x0 > w || y0 > h {
             return;
         }
-        out.push(ScreenTri {
+        let slot = if out[0].is_none() { 0 } else { 1 };
+        out[slot] = Some(ScreenTri {
             xy,
             key: k,
             inv_area: 1.0 / area.abs(),
@@ -258,9 +261,9 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
         .triangles
         .par_iter()
         .enumerate()
-        .map(|(id, t)| {
+        .flat_map_iter(|(id, t)| {
             let c = t.map(|v| cam_space[v as usize]);
-            let mut out = Vec::new();
+            let mut out = [None, None];
             let inside = c.iter().filter(|p| p.z >= near).count();
             if inside == 3 {
                 build(id as u32, c, &mut out);
@@ -283,9 +286,8 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
                     build(id as u32, [poly[0], poly[i], poly[i + 1]], &mut out);
                 }
             }
-            out
+            out.into_iter().flatten()
         })
-        .flatten()
         .collect()
 }
 
@@ -725,7 +727,6 @@ fn raster_tile(
 
 struct TileResult {
     x0: usize,
-    y0: usize,
     w: usize,
     h: usize,
     radiance: Vec<[f32; 3]>,
@@ -775,7 +776,6 @@ pub fn render_faces(
             let bin = &bins[t];
             let mut r = TileResult {
                 x0,
-                y0,
                 w,
                 h,
                 radiance: vec![[0.0; 3]; w * h],
@@ -954,36 +954,56 @@ pub fn render_faces(
             r
         })
         .collect();
+    // Gather the tiles into the frame, one row of tiles per task: every
+    // pixel of the frame belongs to exactly one tile.
+    let ns = n0 * n0;
+    let rows = TILE * width;
     let mut out = FaceBuffers {
         width,
         height,
         base: n0,
         radiance: vec![[0.0; 3]; width * height],
         coverage: vec![0.0; width * height],
-        depth: vec![f32::INFINITY; width * height],
+        depth: vec![0.0; width * height],
         normal: vec![[0.0; 3]; width * height],
         face_id: vec![0; width * height],
-        sample_tri: vec![u32::MAX; width * height * n0 * n0],
-        sample_depth: vec![f32::INFINITY; width * height * n0 * n0],
-        refined_pixels: 0,
+        sample_tri: vec![0; width * height * ns],
+        sample_depth: vec![0.0; width * height * ns],
+        refined_pixels: tiles.iter().map(|t| t.refined).sum(),
     };
-    let ns = n0 * n0;
-    for t in tiles {
-        out.refined_pixels += t.refined;
-        for y in 0..t.h {
-            for x in 0..t.w {
-                let (l, g) = (y * t.w + x, (t.y0 + y) * width + t.x0 + x);
-                out.radiance[g] = t.radiance[l];
-                out.coverage[g] = t.coverage[l];
-                out.depth[g] = t.depth[l];
-                out.normal[g] = t.normal[l];
-                out.face_id[g] = t.face_id[l];
-                out.sample_tri[g * ns..(g + 1) * ns]
-                    .copy_from_slice(&t.sample_tri[l * ns..(l + 1) * ns]);
-                out.sample_depth[g * ns..(g + 1) * ns]
-                    .copy_from_slice(&t.sample_depth[l * ns..(l + 1) * ns]);
-            }
-        }
-    }
+    out.radiance
+        .par_chunks_mut(rows)
+        .zip(out.coverage.par_chunks_mut(rows))
+        .zip(out.depth.par_chunks_mut(rows))
+        .zip(out.normal.par_chunks_mut(rows))
+        .zip(out.face_id.par_chunks_mut(rows))
+        .zip(out.sample_tri.par_chunks_mut(rows * ns))
+        .zip(out.sample_depth.par_chunks_mut(rows * ns))
+        .zip(tiles.par_chunks(tiles_x))
+        .for_each(
+            |(
+                ((((((radiance, coverage), depth), normal), face_id), sample_tri), sample_depth),
+                row,
+            )| {
+                for t in row {
+                    for y in 0..t.h {
+                        for x in 0..t.w {
+                            let l = y * t.w + x;
+                            // Within this row of tiles.
+                            let g = y * width + t.x0 + x;
+                            radiance[g] = t.radiance[l];
+                            coverage[g] = t.coverage[l];
+                            depth[g] = t.depth[l];
+                            normal[g] = t.normal[l];
+                            face_id[g] = t.face_id[l];
+                            sample_tri[g * ns..(g + 1) * ns]
+                                .copy_from_slice(&t.sample_tri[l * ns..(l + 1) * ns]);
+                            sample_depth[g * ns..(g + 1) * ns]
+                                .copy_from_slice(&t.sample_depth[l * ns..(l + 1) * ns]);
+                        }
+                    }
+                }
+            },
+        );
     out
 }
