@@ -481,6 +481,50 @@ mod tests {
         }
     }
 
+    /// The 36 light/view pairs the quadrature tests sweep, with their
+    /// indices.
+    fn light_view_pairs() -> impl Iterator<Item = (usize, usize, DVec3, DVec3)> {
+        (0..6).flat_map(|i| {
+            (0..6).map(move |j| {
+                let l = dir(0.3 + 0.45 * i as f64, 0.2 + 1.1 * j as f64);
+                let v = dir(1.4 - 0.2 * j as f64, 1.7 + 0.9 * i as f64);
+                (i, j, l, v)
+            })
+        })
+    }
+
+    /// The visible range of the sweep (u, w) over [0, turn].
+    fn sweep_range(u: DVec3, w: DVec3, turn: f64, l: DVec3, v: DVec3) -> Option<(f64, f64)> {
+        let sweep = Sweep {
+            u,
+            w,
+            phi: [0.0, turn],
+        };
+        visible_range(&sweep, l, v)
+    }
+
+    /// The specular part of the sweep's integrand per channel,
+    /// f (N·L)(N·V) at N(φ) = cos φ u + sin φ w: what the adaptive
+    /// references integrate.
+    fn specular_integrand(
+        pm: &Prepared,
+        u: DVec3,
+        w: DVec3,
+        l: DVec3,
+        v: DVec3,
+    ) -> impl Fn(f64) -> [f64; 3] + '_ {
+        let h = (l + v).normalize();
+        move |phi: f64| {
+            let n = phi.cos() * u + phi.sin() * w;
+            let (nl, nv) = (n.dot(l), n.dot(v));
+            if nl <= 0.0 || nv <= 0.0 {
+                return [0.0; 3];
+            }
+            let (_, s) = pm.setup(nv).eval_cos_split(nl, nv, n.dot(h), h.dot(l));
+            s.map(|x| x * nv)
+        }
+    }
+
     /// The renderer's sweep integral, with each piece's Gauss–Legendre
     /// order chosen from the lobe's poles, against adaptive Gauss–Kronrod
     /// of the same integrand: over roughness 0.05–1, turning angles
@@ -503,44 +547,25 @@ mod tests {
             for turn_deg in [10.0f64, 45.0, 90.0, 135.0, 170.0] {
                 let turn = turn_deg.to_radians();
                 let (u, w) = (DVec3::X, DVec3::Y);
-                for i in 0..6 {
-                    for j in 0..6 {
-                        let l = dir(0.3 + 0.45 * i as f64, 0.2 + 1.1 * j as f64);
-                        let v = dir(1.4 - 0.2 * j as f64, 1.7 + 0.9 * i as f64);
-                        let bounds: Vec<f64> = (0..=5).map(|k| turn * k as f64 / 5.0).collect();
-                        let fast: f64 = slice_responses(u, w, &bounds, l, v, &pm)
-                            .iter()
-                            .map(|r| r.specular[0])
-                            .sum();
-                        let sweep = Sweep {
-                            u,
-                            w,
-                            phi: [0.0, turn],
-                        };
-                        let Some((a, b)) = visible_range(&sweep, l, v) else {
-                            continue;
-                        };
-                        let h = (l + v).normalize();
-                        let f = |phi: f64| {
-                            let n = phi.cos() * u + phi.sin() * w;
-                            let (nl, nv) = (n.dot(l), n.dot(v));
-                            if nl <= 0.0 || nv <= 0.0 {
-                                return 0.0;
-                            }
-                            let (_, s) = pm.setup(nv).eval_cos_split(nl, nv, n.dot(h), h.dot(l));
-                            s[0] * nv
-                        };
-                        let reference = adaptive(&f, a, b, 1e-12, 40);
-                        if reference > 1e-12 {
-                            let e = ((fast - reference) / reference).abs();
-                            if e > 1e-3 {
-                                eprintln!(
-                                    "rho {rho} turn {turn_deg} i {i} j {j}: {e:e} range {a} {b}"
-                                );
-                            }
-                            worst = worst.max(e);
-                            checked += 1;
+                for (i, j, l, v) in light_view_pairs() {
+                    let bounds: Vec<f64> = (0..=5).map(|k| turn * k as f64 / 5.0).collect();
+                    let fast: f64 = slice_responses(u, w, &bounds, l, v, &pm)
+                        .iter()
+                        .map(|r| r.specular[0])
+                        .sum();
+                    let Some((a, b)) = sweep_range(u, w, turn, l, v) else {
+                        continue;
+                    };
+                    let spec = specular_integrand(&pm, u, w, l, v);
+                    let f = |phi: f64| spec(phi)[0];
+                    let reference = adaptive(&f, a, b, 1e-12, 40);
+                    if reference > 1e-12 {
+                        let e = ((fast - reference) / reference).abs();
+                        if e > 1e-3 {
+                            eprintln!("rho {rho} turn {turn_deg} i {i} j {j}: {e:e} range {a} {b}");
                         }
+                        worst = worst.max(e);
+                        checked += 1;
                     }
                 }
             }
@@ -573,56 +598,36 @@ mod tests {
             for turn_deg in [30.0f64, 90.0, 150.0] {
                 let turn = turn_deg.to_radians();
                 let (u, w) = (DVec3::X, DVec3::Y);
-                for i in 0..6 {
-                    for j in 0..6 {
-                        let l = dir(0.3 + 0.45 * i as f64, 0.2 + 1.1 * j as f64);
-                        let v = dir(1.4 - 0.2 * j as f64, 1.7 + 0.9 * i as f64);
-                        let n = 40;
-                        let bounds: Vec<f64> =
-                            (0..=n).map(|k| turn * k as f64 / n as f64).collect();
-                        let slices = slice_responses(u, w, &bounds, l, v, &pm);
-                        let sweep = Sweep {
-                            u,
-                            w,
-                            phi: [0.0, turn],
-                        };
-                        let Some((a, b)) = visible_range(&sweep, l, v) else {
-                            continue;
-                        };
-                        let h = (l + v).normalize();
-                        // The specular part per channel, times N·V.
-                        let spec = |phi: f64| {
-                            let n = phi.cos() * u + phi.sin() * w;
-                            let (nl, nv) = (n.dot(l), n.dot(v));
-                            if nl <= 0.0 || nv <= 0.0 {
-                                return [0.0; 3];
-                            }
-                            let (_, s) = pm.setup(nv).eval_cos_split(nl, nv, n.dot(h), h.dot(l));
-                            s.map(|x| x * nv)
-                        };
-                        let f = |phi: f64| spec(phi)[0];
-                        let g = |phi: f64| phi * spec(phi).iter().sum::<f64>();
-                        let whole = adaptive(&f, a, b, 1e-11, 30);
-                        let whole_moment = adaptive(&g, a, b, 1e-11, 30).abs();
-                        if whole <= 1e-12 || whole_moment <= 1e-12 {
-                            continue;
-                        }
-                        for (k, slice) in slices.iter().enumerate() {
-                            let (lo, hi) = (bounds[k].max(a), bounds[k + 1].min(b));
-                            let (f_ref, g_ref) = if hi > lo {
-                                (
-                                    adaptive(&f, lo, hi, 1e-11, 30),
-                                    adaptive(&g, lo, hi, 1e-11, 30),
-                                )
-                            } else {
-                                (0.0, 0.0)
-                            };
-                            worst = worst.max((slice.specular[0] - f_ref).abs() / whole);
-                            worst_moment =
-                                worst_moment.max((slice.moment - g_ref).abs() / whole_moment);
-                        }
-                        checked += 1;
+                for (_, _, l, v) in light_view_pairs() {
+                    let n = 40;
+                    let bounds: Vec<f64> = (0..=n).map(|k| turn * k as f64 / n as f64).collect();
+                    let slices = slice_responses(u, w, &bounds, l, v, &pm);
+                    let Some((a, b)) = sweep_range(u, w, turn, l, v) else {
+                        continue;
+                    };
+                    let spec = specular_integrand(&pm, u, w, l, v);
+                    let f = |phi: f64| spec(phi)[0];
+                    let g = |phi: f64| phi * spec(phi).iter().sum::<f64>();
+                    let whole = adaptive(&f, a, b, 1e-11, 30);
+                    let whole_moment = adaptive(&g, a, b, 1e-11, 30).abs();
+                    if whole <= 1e-12 || whole_moment <= 1e-12 {
+                        continue;
                     }
+                    for (k, slice) in slices.iter().enumerate() {
+                        let (lo, hi) = (bounds[k].max(a), bounds[k + 1].min(b));
+                        let (f_ref, g_ref) = if hi > lo {
+                            (
+                                adaptive(&f, lo, hi, 1e-11, 30),
+                                adaptive(&g, lo, hi, 1e-11, 30),
+                            )
+                        } else {
+                            (0.0, 0.0)
+                        };
+                        worst = worst.max((slice.specular[0] - f_ref).abs() / whole);
+                        worst_moment =
+                            worst_moment.max((slice.moment - g_ref).abs() / whole_moment);
+                    }
+                    checked += 1;
                 }
             }
         }
