@@ -721,12 +721,14 @@ fn draw_edge(
         })
         .collect();
 
-    // Pass 3: splat every step.
+    // Pass 3: splat every step. Each step projects the slice bounds it
+    // needs once (`bound_ends`, cleared per step).
+    let mut bound_ends: Vec<Option<Option<_>>> = vec![None; slices + 1];
     let (width_px, height_px) = (cam.width, cam.height);
     for st in &step_list {
         let (t, view, c_mid, n_s) = (st.t, st.view, st.c_mid, st.n_s);
         out.begin_step();
-        let mut bound_ends: Vec<Option<Option<_>>> = vec![None; slices + 1];
+        bound_ends.fill(None);
         let (k0, k1, f) = bracket(t);
         let lights = match (&node_light[k0], &node_light[k1]) {
             (Some(l0), Some(l1)) => Some((l0, l1)),
