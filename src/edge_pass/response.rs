@@ -481,6 +481,18 @@ mod tests {
         }
     }
 
+    /// The quadrature tests' material: a gold-coloured metal of roughness
+    /// `rho`, prepared for the Principled model.
+    fn gold_metal(rho: f64) -> Prepared {
+        Material {
+            base_color: [0.9, 0.6, 0.3],
+            metallic: 1.0,
+            roughness: rho,
+            emission: [0.0; 3],
+        }
+        .prepare(Model::Principled)
+    }
+
     /// The 36 light/view pairs the quadrature tests sweep, with their
     /// indices.
     fn light_view_pairs() -> impl Iterator<Item = (usize, usize, DVec3, DVec3)> {
@@ -537,13 +549,7 @@ mod tests {
         use crate::edge_pass::integral::tests::adaptive;
         let (mut worst, mut checked) = (0.0f64, 0);
         for rho in [0.05f64, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0] {
-            let m = Material {
-                base_color: [0.9, 0.6, 0.3],
-                metallic: 1.0,
-                roughness: rho,
-                emission: [0.0; 3],
-            };
-            let pm = m.prepare(Model::Principled);
+            let pm = gold_metal(rho);
             for turn_deg in [10.0f64, 45.0, 90.0, 135.0, 170.0] {
                 let turn = turn_deg.to_radians();
                 let (u, w) = (DVec3::X, DVec3::Y);
@@ -588,13 +594,7 @@ mod tests {
         use crate::edge_pass::integral::tests::adaptive;
         let (mut worst, mut worst_moment, mut checked) = (0.0f64, 0.0f64, 0);
         for rho in [0.05f64, 0.1, 0.3, 0.6, 1.0] {
-            let m = Material {
-                base_color: [0.9, 0.6, 0.3],
-                metallic: 1.0,
-                roughness: rho,
-                emission: [0.0; 3],
-            };
-            let pm = m.prepare(Model::Principled);
+            let pm = gold_metal(rho);
             for turn_deg in [30.0f64, 90.0, 150.0] {
                 let turn = turn_deg.to_radians();
                 let (u, w) = (DVec3::X, DVec3::Y);
