@@ -148,10 +148,34 @@ impl Bvh {
     /// Whether the segment from `origin` along unit `dir` up to distance
     /// `t_max` hits any triangle other than those in `ignore`.
     pub fn occluded(&self, origin: DVec3, dir: DVec3, t_max: f64, ignore: &[u32]) -> bool {
+        let mut none = Occluder::NONE;
+        self.occluded_remembering(origin, dir, t_max, ignore, &mut none)
+    }
+
+    /// [`Bvh::occluded`], trying first the triangle that blocked the last
+    /// ray given the same `last` (a shadow cache, Haines and Greenberg
+    /// 1986: neighbouring shadow rays to one light are mostly blocked by
+    /// the same triangle). The answer is the same with any `last`; only
+    /// the work differs. A blocking triangle found is stored in `last`.
+    pub fn occluded_remembering(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        ignore: &[u32],
+        last: &mut Occluder,
+    ) -> bool {
         let o = origin.as_vec3();
         let d = dir.as_vec3();
         let inv = Vec3::ONE / d;
         let t_max = t_max.min(f32::MAX as f64) as f32;
+        let k = last.0 as usize;
+        if k < self.corners.len()
+            && !ignore.contains(&self.order[k])
+            && hit(&self.corners[k], o, d, t_max)
+        {
+            return true;
+        }
         let mut stack = [0u32; 128];
         let mut top = 1usize;
         while top > 0 {
@@ -167,11 +191,11 @@ impl Bvh {
             }
             if node.count > 0 {
                 for k in node.start..node.start + node.count {
-                    let id = self.order[k as usize];
-                    if ignore.contains(&id) {
+                    if ignore.contains(&self.order[k as usize]) {
                         continue;
                     }
                     if hit(&self.corners[k as usize], o, d, t_max) {
+                        *last = Occluder(k);
                         return true;
                     }
                 }
@@ -183,6 +207,15 @@ impl Bvh {
         }
         false
     }
+}
+
+/// The triangle that blocked a previous shadow ray, for
+/// [`Bvh::occluded_remembering`]; [`Occluder::NONE`] to start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Occluder(u32);
+
+impl Occluder {
+    pub const NONE: Occluder = Occluder(u32::MAX);
 }
 
 /// Surface area of a box (half of it: only ratios matter).
@@ -313,5 +346,53 @@ mod tests {
         assert!(!bvh.occluded(o, up, 10.0, &[3 * 20 + 4]), "ignored");
         // Upper-right half of a cell is empty.
         assert!(!bvh.occluded(DVec3::new(0.38, 0.48, 0.0), up, 10.0, &[]));
+    }
+
+    /// The remembered occluder changes the work, never the answer: the
+    /// same rays through the grid give the same results whatever triangle
+    /// is remembered (the right one, a wrong one, an ignored one, none).
+    #[test]
+    fn remembered_occluder_never_changes_the_answer() {
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for i in 0..20 {
+            for j in 0..20 {
+                let base = positions.len() as u32;
+                let (x, y) = (i as f32 * 0.1, j as f32 * 0.1);
+                positions.push(Vec3::new(x, y, 1.0 + 0.01 * i as f32));
+                positions.push(Vec3::new(x + 0.1, y, 1.0));
+                positions.push(Vec3::new(x, y + 0.1, 1.0));
+                triangles.push([base, base + 1, base + 2]);
+            }
+        }
+        let bvh = Bvh::build(&positions, &triangles);
+        let mut last = Occluder::NONE;
+        let mut blocked = 0;
+        for k in 0..2000u32 {
+            // A fan of rays from below, some blocked, some through the gaps.
+            let o = DVec3::new((k % 47) as f64 * 0.043, (k % 43) as f64 * 0.047, 0.0);
+            let dir = DVec3::new(0.1 * ((k % 7) as f64 - 3.0), 0.05, 1.0).normalize();
+            let ignore = [k % 400];
+            let expected = bvh.occluded(o, dir, 10.0, &ignore);
+            blocked += expected as usize;
+            // Whatever was remembered last (a neighbour's blocker), and
+            // deliberately stale or out-of-range values.
+            let ignored_at = bvh.order.iter().position(|&t| t == ignore[0]).unwrap() as u32;
+            for mut guess in [
+                last,
+                Occluder::NONE,
+                Occluder(k % 400),
+                Occluder(ignored_at),
+                Occluder(u32::MAX - 1),
+            ] {
+                assert_eq!(
+                    bvh.occluded_remembering(o, dir, 10.0, &ignore, &mut guess),
+                    expected,
+                    "ray {k}"
+                );
+            }
+            bvh.occluded_remembering(o, dir, 10.0, &ignore, &mut last);
+        }
+        assert!(blocked > 500 && blocked < 1900, "{blocked} of 2000 blocked");
     }
 }

@@ -25,7 +25,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::bvh::Bvh;
+use super::bvh::{Bvh, Occluder};
 use super::scene::{Projection, Scene};
 use crate::shade::principled::Prepared;
 
@@ -340,6 +340,18 @@ fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f
 
 /// [`shade`], with some lights' visibility known (`known`): only the
 /// others cast a shadow ray.
+/// Lights (by index modulo this) that keep their own last occluder.
+const SHADOW_CACHE_LIGHTS: usize = 16;
+
+thread_local! {
+    /// Per worker thread and light, the triangle that blocked its last
+    /// shadow ray: tried first by the next (see
+    /// [`Bvh::occluded_remembering`]; it changes the work, not the answer,
+    /// so renders stay independent of the thread count).
+    static LAST_OCCLUDER: std::cell::RefCell<[Occluder; SHADOW_CACHE_LIGHTS]> =
+        const { std::cell::RefCell::new([Occluder::NONE; SHADOW_CACHE_LIGHTS]) };
+}
+
 fn shade_lit(
     scene: &Scene,
     bvh: &Bvh,
@@ -412,7 +424,11 @@ fn shade_lit(
         let occluded = if i < 64 && known.known & (1 << i) != 0 {
             known.lit & (1 << i) == 0
         } else {
-            bvh.occluded(origin, l, reach, &[tri])
+            LAST_OCCLUDER.with(|cache| {
+                let mut cache = cache.borrow_mut();
+                let last = &mut cache[i % SHADOW_CACHE_LIGHTS];
+                bvh.occluded_remembering(origin, l, reach, &[tri], last)
+            })
         };
         if occluded {
             continue;

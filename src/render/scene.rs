@@ -46,14 +46,22 @@ pub struct Camera {
     pub znear: f64,
     pub width: usize,
     pub height: usize,
+    /// [`Camera::scale_of`] the projection and height, kept because every
+    /// projection needs it (a tangent per point was 6% of the edge pass).
+    pixel_scale: f64,
 }
 
 impl Camera {
     /// Pixels per unit of image-plane coordinate: the focal length in
     /// pixels (perspective) or pixels per world unit (orthographic).
     pub fn scale(&self) -> f64 {
-        let half_h = self.height as f64 / 2.0;
-        match self.projection {
+        self.pixel_scale
+    }
+
+    /// [`Camera::scale`] of a camera with this projection and image height.
+    pub fn scale_of(projection: Projection, height: usize) -> f64 {
+        let half_h = height as f64 / 2.0;
+        match projection {
             Projection::Perspective { yfov } => half_h / (yfov / 2.0).tan(),
             Projection::Orthographic { ymag } => half_h / ymag,
         }
@@ -729,6 +737,7 @@ fn pick_camera(
             znear: distance * 1e-3,
             width,
             height,
+            pixel_scale: Camera::scale_of(Projection::Perspective { yfov: DEFAULT_YFOV }, height),
         });
     };
     let cam = &doc.root.cameras[c];
@@ -798,5 +807,6 @@ fn pick_camera(
         znear,
         width,
         height,
+        pixel_scale: Camera::scale_of(projection, height),
     })
 }
