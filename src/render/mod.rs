@@ -187,12 +187,17 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
         options.height,
     )?;
     warnings.extend(scene.warnings.iter().cloned());
-    let bvh = bvh::Bvh::build(&scene.positions, &scene.triangles);
-    let prepared: Vec<_> = scene
-        .materials
-        .iter()
-        .map(|m| m.prepare(options.model))
-        .collect();
+    // The materials' tables (computed on first use) while the BVH builds.
+    let (bvh, prepared) = rayon::join(
+        || bvh::Bvh::build(&scene.positions, &scene.triangles),
+        || -> Vec<_> {
+            scene
+                .materials
+                .iter()
+                .map(|m| m.prepare(options.model))
+                .collect()
+        },
+    );
     let bar = progress_bar(options.quiet, "faces");
     let t_face = Instant::now();
     let face = face::render_faces(&scene, &bvh, &prepared, options.sampling, &bar);
