@@ -674,9 +674,18 @@ fn raster_pixel(
 /// the pixel without winning a sample, and the triangles overlapping the
 /// pixel (the candidates for a finer raster).
 struct TileRaster {
-    samples: Vec<Vec<(u32, f64)>>,
+    /// Per pixel (row-major in the tile) its n × n samples, contiguous.
+    samples: Vec<(u32, f64)>,
     missed: Vec<bool>,
     candidates: Vec<Vec<u32>>,
+}
+
+impl TileRaster {
+    /// The samples of the tile's pixel `local`.
+    fn pixel(&self, local: usize) -> &[(u32, f64)] {
+        let nn = self.samples.len() / self.missed.len();
+        &self.samples[local * nn..(local + 1) * nn]
+    }
 }
 
 fn raster_tile(
@@ -688,14 +697,12 @@ fn raster_tile(
     h: usize,
     n: usize,
 ) -> TileRaster {
-    let mut samples = vec![vec![(u32::MAX, f64::NEG_INFINITY); n * n]; w * h];
+    let nn = n * n;
+    let mut samples = vec![(u32::MAX, f64::NEG_INFINITY); w * h * nn];
     let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); w * h];
-    let positions: Vec<Vec<(f64, f64)>> = (0..w * h)
-        .map(|i| {
-            let (px, py) = (x0 + i % w, y0 + i / w);
-            (0..n * n).map(|k| sample_position(px, py, k, n)).collect()
-        })
-        .collect();
+    // Sample positions, filled for a pixel when a triangle first reaches it.
+    let mut positions = vec![(0.0, 0.0); w * h * nn];
+    let mut placed = vec![false; w * h];
     for &t in bin {
         let st = &screen[t as usize];
         let (xa, xb) = (
@@ -715,8 +722,15 @@ fn raster_tile(
                     continue;
                 }
                 let local = (py - y0) * w + (px - x0);
+                let span = local * nn..(local + 1) * nn;
+                if !placed[local] {
+                    placed[local] = true;
+                    for (k, p) in positions[span.clone()].iter_mut().enumerate() {
+                        *p = sample_position(px, py, k, n);
+                    }
+                }
                 candidates[local].push(t);
-                for (slot, &(x, y)) in samples[local].iter_mut().zip(&positions[local]) {
+                for (slot, &(x, y)) in samples[span.clone()].iter_mut().zip(&positions[span]) {
                     if let Some(key) = st.test(x, y) {
                         if key > slot.1 || (key == slot.1 && st.id < slot.0) {
                             *slot = (st.id, key);
@@ -728,9 +742,10 @@ fn raster_tile(
     }
     let missed = (0..w * h)
         .map(|i| {
+            let pixel = &samples[i * nn..(i + 1) * nn];
             candidates[i].iter().any(|&t| {
                 let st = &screen[t as usize];
-                st.front && !samples[i].iter().any(|s| s.0 == st.id)
+                st.front && !pixel.iter().any(|s| s.0 == st.id)
             })
         })
         .collect();
@@ -807,7 +822,7 @@ pub fn render_faces(
             for py in y0..y0 + h {
                 for px in x0..x0 + w {
                     let local = (py - y0) * w + (px - x0);
-                    let (base, missed) = (&raster.samples[local], raster.missed[local]);
+                    let (base, missed) = (raster.pixel(local), raster.missed[local]);
                     let bin = &raster.candidates[local];
                     for (k, &(id, key)) in base.iter().enumerate() {
                         r.sample_tri[local * n0 * n0 + k] = id;
