@@ -818,6 +818,11 @@ pub fn render_faces(
                 sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
                 refined: 0,
             };
+            if bin.is_empty() {
+                // No triangle reaches the tile: every pixel stays empty.
+                progress.inc(1);
+                return r;
+            }
             let raster = raster_tile(&screen, bin, x0, y0, w, h, n0);
             for py in y0..y0 + h {
                 for px in x0..x0 + w {
