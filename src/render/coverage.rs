@@ -56,20 +56,62 @@ pub struct CoverTri {
     pub id: u32,
 }
 
-/// Sutherland–Hodgman: the part of convex `poly` in half-plane `h`.
-pub fn clip(poly: &[[f64; 2]], h: HalfPlane, out: &mut Vec<[f64; 2]>) {
-    out.clear();
-    let n = poly.len();
-    for i in 0..n {
-        let (p, q) = (poly[i], poly[(i + 1) % n]);
-        let (dp, dq) = (h.eval(p), h.eval(q));
-        if dp >= 0.0 {
-            out.push(p);
+/// Most corners a clipped polygon holds. A convex polygon clipped by a
+/// half-plane gains at most one corner, so this many allows the pixel's
+/// four plus 28 cuts; a pixel that needs more is sampled instead.
+const MAX_CORNERS: usize = 32;
+
+/// A convex polygon of at most MAX_CORNERS corners, counter-clockwise,
+/// held without allocation.
+#[derive(Clone, Copy, Debug)]
+pub struct Polygon {
+    len: usize,
+    corners: [[f64; 2]; MAX_CORNERS],
+}
+
+impl Polygon {
+    /// The pixel [0, 1]².
+    pub fn unit_square() -> Polygon {
+        let mut p = Polygon {
+            len: 4,
+            corners: [[0.0; 2]; MAX_CORNERS],
+        };
+        p.corners[..4].copy_from_slice(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        p
+    }
+
+    pub fn corners(&self) -> &[[f64; 2]] {
+        &self.corners[..self.len]
+    }
+
+    /// Sutherland–Hodgman: the part of this polygon in half-plane `h`,
+    /// into `out`; false (with `out` unusable) when it would not fit.
+    pub fn clip_into(&self, h: HalfPlane, out: &mut Polygon) -> bool {
+        if self.len >= MAX_CORNERS {
+            return false;
         }
-        if (dp >= 0.0) != (dq >= 0.0) {
-            let t = dp / (dp - dq);
-            out.push([p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t]);
+        out.len = 0;
+        let poly = self.corners();
+        let n = poly.len();
+        for i in 0..n {
+            let (p, q) = (poly[i], poly[(i + 1) % n]);
+            let (dp, dq) = (h.eval(p), h.eval(q));
+            if dp >= 0.0 {
+                out.corners[out.len] = p;
+                out.len += 1;
+            }
+            if (dp >= 0.0) != (dq >= 0.0) {
+                let t = dp / (dp - dq);
+                out.corners[out.len] = [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t];
+                out.len += 1;
+            }
         }
+        true
+    }
+
+    /// Whether the polygon has an area worth keeping.
+    fn is_solid(&self) -> bool {
+        self.len >= 3 && area(self.corners()) > MIN_AREA
     }
 }
 
@@ -118,19 +160,23 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
     if tris.len() > MAX_TRIANGLES {
         return None;
     }
-    let square = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-    let mut scratch = Vec::with_capacity(8);
+    let mut scratch = Polygon::unit_square();
     let mut out = Vec::new();
+    let mut pieces: Vec<Polygon> = Vec::new();
+    let mut kept: Vec<Polygon> = Vec::new();
     for (i, t) in tris.iter().enumerate() {
-        let mut poly = square.clone();
+        let mut poly = Polygon::unit_square();
         for &h in &t.edges {
-            clip(&poly, h, &mut scratch);
+            if !poly.clip_into(h, &mut scratch) {
+                return None;
+            }
             std::mem::swap(&mut poly, &mut scratch);
         }
-        if poly.len() < 3 || area(&poly) <= MIN_AREA {
+        if !poly.is_solid() {
             continue;
         }
-        let mut pieces = vec![poly];
+        pieces.clear();
+        pieces.push(poly);
         for (j, u) in tris.iter().enumerate() {
             if j == i || u.id == t.id {
                 continue;
@@ -147,11 +193,12 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
             if coplanar && u.id > t.id {
                 continue;
             }
-            let mut subtrahend: Vec<HalfPlane> = u.edges.to_vec();
-            if !coplanar {
-                subtrahend.push(d);
+            let planes = [u.edges[0], u.edges[1], u.edges[2], d];
+            let region = if coplanar { &planes[..3] } else { &planes[..] };
+            if !subtract(&pieces, region, &mut kept) {
+                return None;
             }
-            pieces = subtract(pieces, &subtrahend, &mut scratch);
+            std::mem::swap(&mut pieces, &mut kept);
             if pieces.is_empty() {
                 break;
             }
@@ -161,7 +208,7 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
         }
         let (mut a2, mut mx, mut my) = (0.0, 0.0, 0.0);
         for p in &pieces {
-            let (pa, px, py) = moments(p);
+            let (pa, px, py) = moments(p.corners());
             // Clipping keeps every piece's orientation: all are counter-
             // clockwise like the square, so the sums add.
             a2 += pa;
@@ -180,31 +227,33 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
     Some(out)
 }
 
-/// Each piece minus the convex region where every half-plane of
-/// `region` holds.
-fn subtract(
-    pieces: Vec<Vec<[f64; 2]>>,
-    region: &[HalfPlane],
-    scratch: &mut Vec<[f64; 2]>,
-) -> Vec<Vec<[f64; 2]>> {
-    let mut out = Vec::with_capacity(pieces.len());
+/// Each of `pieces` minus the convex region where every half-plane of
+/// `region` holds, into `out`; false when a piece outgrows [`Polygon`].
+fn subtract(pieces: &[Polygon], region: &[HalfPlane], out: &mut Vec<Polygon>) -> bool {
+    out.clear();
+    let mut outside = Polygon::unit_square();
+    let mut next = Polygon::unit_square();
     for piece in pieces {
-        let mut inside = piece;
+        let mut inside = *piece;
         for &h in region {
             // The part outside h is outside the region: keep it.
-            clip(&inside, h.complement(), scratch);
-            if scratch.len() >= 3 && area(scratch) > MIN_AREA {
-                out.push(scratch.clone());
+            if !inside.clip_into(h.complement(), &mut outside) {
+                return false;
             }
-            clip(&inside, h, scratch);
-            std::mem::swap(&mut inside, scratch);
-            if inside.len() < 3 || area(&inside) <= MIN_AREA {
+            if outside.is_solid() {
+                out.push(outside);
+            }
+            if !inside.clip_into(h, &mut next) {
+                return false;
+            }
+            std::mem::swap(&mut inside, &mut next);
+            if !inside.is_solid() {
                 break;
             }
         }
         // What is left of `inside` lies in the region: hidden.
     }
-    out
+    true
 }
 
 #[cfg(test)]
