@@ -29,7 +29,8 @@ struct Node {
 
 /// The hierarchy, with its own copy of the triangles' corners.
 pub struct Bvh {
-    nodes: Vec<Node>,
+    /// The binary hierarchy collapsed to four children per node.
+    nodes: Vec<Node4>,
     order: Vec<u32>,
     /// Per triangle (in `order`): corner a, edge b − a, edge c − a.
     corners: Vec<[Vec3; 3]>,
@@ -139,7 +140,7 @@ impl Bvh {
             })
             .collect();
         Bvh {
-            nodes,
+            nodes: if n == 0 { Vec::new() } else { collapse(&nodes) },
             order,
             corners,
         }
@@ -176,21 +177,50 @@ impl Bvh {
         {
             return true;
         }
+        if self.nodes.is_empty() {
+            return false;
+        }
         let mut stack = [0u32; 128];
         let mut top = 1usize;
         while top > 0 {
             top -= 1;
             let node = &self.nodes[stack[top] as usize];
-            // Slab test.
-            let t0 = (node.lo - o) * inv;
-            let t1 = (node.hi - o) * inv;
-            let near = t0.min(t1).max_element().max(0.0);
-            let far = t0.max(t1).min_element().min(t_max);
-            if near > far * (1.0 + 4.0 * f32::EPSILON) {
-                continue;
+            // Slab tests of the four children at once (lanes a compiler
+            // can vectorise).
+            let mut enters = [false; 4];
+            for (lane, enter) in enters.iter_mut().enumerate() {
+                let (tx0, tx1) = (
+                    (node.lo[0][lane] - o.x) * inv.x,
+                    (node.hi[0][lane] - o.x) * inv.x,
+                );
+                let (ty0, ty1) = (
+                    (node.lo[1][lane] - o.y) * inv.y,
+                    (node.hi[1][lane] - o.y) * inv.y,
+                );
+                let (tz0, tz1) = (
+                    (node.lo[2][lane] - o.z) * inv.z,
+                    (node.hi[2][lane] - o.z) * inv.z,
+                );
+                let near = tx0.min(tx1).max(ty0.min(ty1)).max(tz0.min(tz1)).max(0.0);
+                let far = tx0.max(tx1).min(ty0.max(ty1)).min(tz0.max(tz1)).min(t_max);
+                *enter = near <= far * (1.0 + 4.0 * f32::EPSILON);
             }
-            if node.count > 0 {
-                for k in node.start..node.start + node.count {
+            for lane in 0..4 {
+                if !enters[lane] {
+                    continue;
+                }
+                let (child, count) = (node.child[lane], node.count[lane]);
+                if child == NO_CHILD {
+                    continue;
+                }
+                if count == 0 {
+                    if top < stack.len() {
+                        stack[top] = child;
+                        top += 1;
+                    }
+                    continue;
+                }
+                for k in child..child + count {
                     if ignore.contains(&self.order[k as usize]) {
                         continue;
                     }
@@ -199,14 +229,84 @@ impl Bvh {
                         return true;
                     }
                 }
-            } else if top + 2 <= stack.len() {
-                stack[top] = node.start;
-                stack[top + 1] = node.right;
-                top += 2;
             }
         }
         false
     }
+}
+
+/// The `child` of an unused lane of a [`Node4`].
+const NO_CHILD: u32 = u32::MAX;
+
+/// A node of the collapsed hierarchy: four children's boxes by axis and
+/// lane, and per lane either an inner node (`count` 0, `child` its index)
+/// or a leaf (`count` triangles from `child` in `order`). Unused lanes
+/// have `child` NO_CHILD.
+#[derive(Clone, Copy, Debug)]
+struct Node4 {
+    lo: [[f32; 4]; 3],
+    hi: [[f32; 4]; 3],
+    child: [u32; 4],
+    count: [u32; 4],
+}
+
+/// The binary hierarchy with every inner node given up to four
+/// descendants as children: the child of largest surface area is opened
+/// until there are four (the usual collapse, e.g. Wald et al. 2008), so
+/// a ray tests the same boxes as in the binary tree, minus the skipped
+/// levels', and reaches every leaf the binary tree would.
+fn collapse(binary: &[Node]) -> Vec<Node4> {
+    // Unused lanes: a box at infinity, which no slab test enters (an
+    // inverted box would pass, every slab then spanning −∞..∞), and no
+    // child.
+    let empty = Node4 {
+        lo: [[f32::INFINITY; 4]; 3],
+        hi: [[f32::INFINITY; 4]; 3],
+        child: [NO_CHILD; 4],
+        count: [0; 4],
+    };
+    let is_leaf = |b: usize| binary[b].count > 0;
+    let mut out = vec![empty];
+    let mut stack = vec![(0usize, 0usize)];
+    while let Some((b, o)) = stack.pop() {
+        let mut kids: Vec<usize> = if is_leaf(b) {
+            vec![b]
+        } else {
+            vec![binary[b].start as usize, binary[b].right as usize]
+        };
+        while kids.len() < 4 {
+            let widest = kids
+                .iter()
+                .enumerate()
+                .filter(|&(_, &k)| !is_leaf(k))
+                .max_by(|x, y| {
+                    let area = |k: usize| half_area(binary[k].lo, binary[k].hi);
+                    area(*x.1).total_cmp(&area(*y.1))
+                })
+                .map(|(i, _)| i);
+            let Some(i) = widest else { break };
+            let k = kids.remove(i);
+            kids.insert(i, binary[k].right as usize);
+            kids.insert(i, binary[k].start as usize);
+        }
+        let mut node = empty;
+        for (lane, &k) in kids.iter().enumerate() {
+            for axis in 0..3 {
+                node.lo[axis][lane] = binary[k].lo[axis];
+                node.hi[axis][lane] = binary[k].hi[axis];
+            }
+            if is_leaf(k) {
+                node.child[lane] = binary[k].start;
+                node.count[lane] = binary[k].count;
+            } else {
+                node.child[lane] = out.len() as u32;
+                out.push(empty);
+                stack.push((k, out.len() - 1));
+            }
+        }
+        out[o] = node;
+    }
+    out
 }
 
 /// The triangle that blocked a previous shadow ray, for
