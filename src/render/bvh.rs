@@ -448,6 +448,50 @@ mod tests {
         assert!(!bvh.occluded(DVec3::new(0.38, 0.48, 0.0), up, 10.0, &[]));
     }
 
+    /// Against every triangle tested in turn: a soup of random triangles
+    /// (overlapping boxes, mixed sizes, enough for several levels of the
+    /// four-wide tree) and random segments give the same answers.
+    #[test]
+    fn agrees_with_testing_every_triangle() {
+        let mut seed = 12345u64;
+        let mut rand = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as f64 / (1u64 << 31) as f64) as f32
+        };
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for i in 0..3000u32 {
+            let c = Vec3::new(rand(), rand(), rand()) * 10.0;
+            let size = if i % 10 == 0 { 2.0 } else { 0.3 };
+            for _ in 0..3 {
+                positions.push(c + (Vec3::new(rand(), rand(), rand()) - 0.5) * size);
+            }
+            triangles.push([3 * i, 3 * i + 1, 3 * i + 2]);
+        }
+        let bvh = Bvh::build(&positions, &triangles);
+        let (mut blocked, mut last) = (0, Occluder::NONE);
+        for k in 0..3000u32 {
+            let o = DVec3::new(rand() as f64, rand() as f64, rand() as f64) * 10.0;
+            let dir = (DVec3::new(rand() as f64, rand() as f64, rand() as f64) - 0.5).normalize();
+            let reach = 3.0 * rand() as f64;
+            let ignore = [k];
+            let brute = triangles.iter().enumerate().any(|(t, tri)| {
+                let [a, b, c] = tri.map(|v| positions[v as usize]);
+                t as u32 != k && hit(&[a, b - a, c - a], o.as_vec3(), dir.as_vec3(), reach as f32)
+            });
+            assert_eq!(bvh.occluded(o, dir, reach, &ignore), brute, "ray {k}");
+            assert_eq!(
+                bvh.occluded_remembering(o, dir, reach, &ignore, &mut last),
+                brute,
+                "ray {k}, remembering"
+            );
+            blocked += brute as usize;
+        }
+        assert!(blocked > 300 && blocked < 2700, "{blocked} of 3000 blocked");
+    }
+
     /// The remembered occluder changes the work, never the answer: the
     /// same rays through the grid give the same results whatever triangle
     /// is remembered (the right one, a wrong one, an ignored one, none).
