@@ -88,62 +88,71 @@ fn nodes_for(lo: f64, hi: f64, poles: &[(f64, f64)]) -> &'static [(f64, f64)] {
 /// Diffuse (3), specular (3) and the specular moment: what a piece sums.
 const QUANTITIES: usize = 7;
 
-/// The polynomial through a piece's values at the n nodes of its
-/// Gauss–Legendre rule on [0, 1], as a Legendre series in ξ = 2x − 1:
-/// p = Σ c_k P_k(ξ), c_k = (2k + 1)/2 Σ_i W_i f_i P_k(ξ_i) (exact for the
-/// interpolant, the rule being exact to degree 2n − 1), W_i = 2 w_i.
-struct LegendreSeries {
-    coefficients: [[f64; QUANTITIES]; MAX_NODES],
-    n: usize,
+/// Partial integrals of the polynomial that interpolates a piece's values
+/// at the n nodes of its Gauss–Legendre rule on [0, 1]: with the
+/// interpolant as a Legendre series in ξ = 2x − 1,
+/// p = Σ_k c_k P_k(ξ), c_k = (2k + 1) Σ_i w_i f_i P_k(ξ_i) (exact for the
+/// interpolant, the rule being exact to degree 2n − 1), and
+/// ∫_{−1}^{ξ} P_0 = ξ + 1, ∫_{−1}^{ξ} P_k = (P_{k+1} − P_{k−1})/(2k + 1),
+/// the integral over [0, x] is Σ_i f_i ω_i(x) with
+/// ω_i(x) = Σ_k T_ik I_k(ξ), T_ik = ½ (2k + 1) w_i P_k(ξ_i).
+/// T depends only on the rule, so it is tabulated once per rule.
+struct PartialWeights {
+    /// T_ik for each rule of n = 1..=MAX_NODES nodes.
+    tables: Vec<[[f64; MAX_NODES]; MAX_NODES]>,
 }
 
-impl LegendreSeries {
-    fn new(rule: &[(f64, f64)], values: &[[f64; QUANTITIES]]) -> Self {
-        let n = rule.len();
-        let mut coefficients = [[0.0; QUANTITIES]; MAX_NODES];
-        for (&(x, w), f) in rule.iter().zip(values) {
-            let xi = 2.0 * x - 1.0;
-            let (mut p_prev, mut p) = (0.0, 1.0);
-            for (k, ck) in coefficients.iter_mut().enumerate().take(n) {
-                let scale = (2 * k + 1) as f64 / 2.0 * (2.0 * w);
-                for (c, fv) in ck.iter_mut().zip(f) {
-                    *c += scale * fv * p;
-                }
-                // P_{k+1} = ((2k + 1) ξ P_k − k P_{k−1}) / (k + 1).
-                let next = ((2 * k + 1) as f64 * xi * p - k as f64 * p_prev) / (k + 1) as f64;
-                p_prev = p;
-                p = next;
-            }
-        }
-        LegendreSeries { coefficients, n }
+impl PartialWeights {
+    fn get() -> &'static PartialWeights {
+        static WEIGHTS: OnceLock<PartialWeights> = OnceLock::new();
+        WEIGHTS.get_or_init(|| PartialWeights {
+            tables: rules()
+                .iter()
+                .map(|rule| {
+                    let mut t = [[0.0; MAX_NODES]; MAX_NODES];
+                    for (row, &(x, w)) in t.iter_mut().zip(rule) {
+                        let p = legendre_values(2.0 * x - 1.0, rule.len());
+                        for (k, tk) in row.iter_mut().enumerate().take(rule.len()) {
+                            *tk = 0.5 * (2 * k + 1) as f64 * w * p[k];
+                        }
+                    }
+                    t
+                })
+                .collect(),
+        })
     }
 
-    /// ∫ p over x in [0, to], in units of x (∫ over ξ from −1 halved):
-    /// ∫_{−1}^{ξ} P_0 = ξ + 1, ∫_{−1}^{ξ} P_k = (P_{k+1} − P_{k−1})/(2k + 1).
-    fn integral_to(&self, to: f64) -> [f64; QUANTITIES] {
+    /// ω_i(to) for the rule of `n` nodes: ∫ p over [0, to] = Σ_i f_i ω_i.
+    fn at(&self, n: usize, to: f64) -> [f64; MAX_NODES] {
         let xi = 2.0 * to - 1.0;
-        // P_0 .. P_n at ξ.
-        let mut p = [0.0; MAX_NODES + 1];
-        p[0] = 1.0;
-        if self.n >= 1 {
-            p[1] = xi;
-        }
-        for k in 1..self.n {
-            p[k + 1] = ((2 * k + 1) as f64 * xi * p[k] - k as f64 * p[k - 1]) / (k + 1) as f64;
-        }
-        let mut out = [0.0; QUANTITIES];
-        for k in 0..self.n {
-            let integral = if k == 0 {
+        let p = legendre_values(xi, n);
+        let mut integral = [0.0; MAX_NODES];
+        for (k, ik) in integral.iter_mut().enumerate().take(n) {
+            *ik = if k == 0 {
                 xi + 1.0
             } else {
                 (p[k + 1] - p[k - 1]) / (2 * k + 1) as f64
             };
-            for (o, c) in out.iter_mut().zip(&self.coefficients[k]) {
-                *o += 0.5 * c * integral;
-            }
         }
-        out
+        let mut omega = [0.0; MAX_NODES];
+        for (o, row) in omega.iter_mut().zip(&self.tables[n - 1]).take(n) {
+            *o = row.iter().zip(&integral).take(n).map(|(t, i)| t * i).sum();
+        }
+        omega
     }
+}
+
+/// P_0 .. P_n at ξ, by P_{k+1} = ((2k + 1) ξ P_k − k P_{k−1}) / (k + 1).
+fn legendre_values(xi: f64, n: usize) -> [f64; MAX_NODES + 1] {
+    let mut p = [0.0; MAX_NODES + 1];
+    p[0] = 1.0;
+    if n >= 1 {
+        p[1] = xi;
+    }
+    for k in 1..n {
+        p[k + 1] = ((2 * k + 1) as f64 * xi * p[k] - k as f64 * p[k - 1]) / (k + 1) as f64;
+    }
+    p
 }
 
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
@@ -340,22 +349,31 @@ pub fn slice_responses_along(
             add(slice, q);
             continue;
         }
-        let series = LegendreSeries::new(rule, values);
-        let mut from = 0.0;
+        let partial = PartialWeights::get();
         let mut done = [0.0; QUANTITIES];
         while slice + 1 < bounds.len() - 1 && bounds[slice + 1] < hi {
-            let to = (bounds[slice + 1] - lo) / len;
-            let upto = series.integral_to(to);
+            let omega = partial.at(rule.len(), (bounds[slice + 1] - lo) / len);
+            let mut upto = [0.0; QUANTITIES];
+            for (v, o) in values.iter().zip(&omega) {
+                for (u, vk) in upto.iter_mut().zip(v) {
+                    *u += o * vk;
+                }
+            }
             add(
                 slice,
                 [0, 1, 2, 3, 4, 5, 6].map(|k| (upto[k] - done[k]) * len),
             );
             done = upto;
-            from = to;
             slice += 1;
         }
-        let _ = from;
-        let whole = series.integral_to(1.0);
+        // The rest of the piece: the rule's own sum (the interpolant's
+        // integral over [0, 1]) less what the earlier slices took.
+        let mut whole = [0.0; QUANTITIES];
+        for (v, &(_, wgt)) in values.iter().zip(rule) {
+            for (qk, vk) in whole.iter_mut().zip(v) {
+                *qk += wgt * vk;
+            }
+        }
         add(
             slice,
             [0, 1, 2, 3, 4, 5, 6].map(|k| (whole[k] - done[k]) * len),
