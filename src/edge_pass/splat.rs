@@ -277,17 +277,47 @@ pub(crate) fn clip_to_pixels(
     if len <= 0.0 {
         return;
     }
-    let mut ts = vec![0.0, 1.0];
+    // The segment's parameters at its ends and where it crosses pixel
+    // lines (integers strictly between its ends' coordinates): on the
+    // stack for a short segment, as most are.
+    let crossings = |axis: usize| {
+        let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
+        if d[axis] == 0.0 {
+            0.0
+        } else {
+            (hi.ceil() - lo.floor() - 1.0).max(0.0)
+        }
+    };
+    let needed = 2.0 + crossings(0) + crossings(1);
+    let mut on_stack = [0.0f64; 16];
+    let mut on_heap = Vec::new();
+    // Two spare places against rounding in the count.
+    let ts: &mut [f64] = if needed + 2.0 <= on_stack.len() as f64 {
+        &mut on_stack
+    } else {
+        on_heap.resize(needed as usize + 2, 0.0);
+        &mut on_heap
+    };
+    let mut count = 0;
+    let mut push = |t: f64| {
+        if count < ts.len() {
+            ts[count] = t;
+            count += 1;
+        }
+    };
+    push(0.0);
+    push(1.0);
     for axis in 0..2 {
         if d[axis] != 0.0 {
             let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
             let mut k = lo.floor() + 1.0;
             while k < hi {
-                ts.push((k - a[axis]) / d[axis]);
+                push((k - a[axis]) / d[axis]);
                 k += 1.0;
             }
         }
     }
+    let ts = &mut ts[..count];
     ts.sort_by(f64::total_cmp);
     for pair in ts.windows(2) {
         let (t0, t1) = (pair[0], pair[1]);
