@@ -172,6 +172,15 @@ impl ScreenTri {
 
     /// The depth key at (x, y) if the point is inside.
     #[inline]
+    /// The corners' least and greatest screen coordinates.
+    fn extent(&self) -> ([f64; 2], [f64; 2]) {
+        let [a, b, c] = self.xy;
+        (
+            [a[0].min(b[0]).min(c[0]), a[1].min(b[1]).min(c[1])],
+            [a[0].max(b[0]).max(c[0]), a[1].max(b[1]).max(c[1])],
+        )
+    }
+
     fn test(&self, x: f64, y: f64) -> Option<f64> {
         let [a, b, c] = self.xy;
         let e = |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
@@ -657,10 +666,26 @@ fn raster_pixel(
         if st.front && st.overlaps_pixel(px as f64, py as f64) {
             overlapping.push(st.id);
         }
-        for (slot, &(x, y)) in out.iter_mut().zip(&positions) {
-            if let Some(key) = st.test(x, y) {
-                if key > slot.1 || (key == slot.1 && st.id < slot.0) {
-                    *slot = (st.id, key);
+        // Only the sample cells the triangle's box reaches, one spare cell
+        // each side: sample (i, j) lies in cell (i, j) of the n × n grid,
+        // so the others are outside the triangle.
+        let (lo, hi) = st.extent();
+        let cell = |v: f64, origin: usize| ((v - origin as f64) * n as f64).floor();
+        let range = |a: f64, b: f64| {
+            let last = (n - 1) as f64;
+            let first = (a - 1.0).clamp(0.0, last) as usize;
+            (first, (b + 1.0).clamp(0.0, last) as usize)
+        };
+        let (i0, i1) = range(cell(lo[0], px), cell(hi[0], px));
+        let (j0, j1) = range(cell(lo[1], py), cell(hi[1], py));
+        for j in j0..=j1 {
+            for k in j * n + i0..=j * n + i1 {
+                let (x, y) = positions[k];
+                if let Some(key) = st.test(x, y) {
+                    let slot = &mut out[k];
+                    if key > slot.1 || (key == slot.1 && st.id < slot.0) {
+                        *slot = (st.id, key);
+                    }
                 }
             }
         }
