@@ -172,12 +172,22 @@ impl ScreenTri {
 
     /// The depth key at (x, y) if the point is inside.
     #[inline]
-    /// The corners' least and greatest screen coordinates.
-    fn extent(&self) -> ([f64; 2], [f64; 2]) {
+    /// The first and last sample cells (i, j) of pixel (px, py)'s n × n
+    /// grid that the triangle's screen box reaches, with one spare cell
+    /// each side: sample (i, j) lies in cell (i, j) (see
+    /// [`sample_position`]), so the samples of other cells are outside the
+    /// triangle.
+    fn sample_cells(&self, px: usize, py: usize, n: usize) -> ([usize; 2], [usize; 2]) {
         let [a, b, c] = self.xy;
+        let last = (n - 1) as f64;
+        let cell = |v: f64, origin: usize, spare: f64| {
+            (((v - origin as f64) * n as f64).floor() + spare).clamp(0.0, last) as usize
+        };
+        let (lo_x, hi_x) = (a[0].min(b[0]).min(c[0]), a[0].max(b[0]).max(c[0]));
+        let (lo_y, hi_y) = (a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
         (
-            [a[0].min(b[0]).min(c[0]), a[1].min(b[1]).min(c[1])],
-            [a[0].max(b[0]).max(c[0]), a[1].max(b[1]).max(c[1])],
+            [cell(lo_x, px, -1.0), cell(lo_y, py, -1.0)],
+            [cell(hi_x, px, 1.0), cell(hi_y, py, 1.0)],
         )
     }
 
@@ -666,18 +676,7 @@ fn raster_pixel(
         if st.front && st.overlaps_pixel(px as f64, py as f64) {
             overlapping.push(st.id);
         }
-        // Only the sample cells the triangle's box reaches, one spare cell
-        // each side: sample (i, j) lies in cell (i, j) of the n × n grid,
-        // so the others are outside the triangle.
-        let (lo, hi) = st.extent();
-        let cell = |v: f64, origin: usize| ((v - origin as f64) * n as f64).floor();
-        let range = |a: f64, b: f64| {
-            let last = (n - 1) as f64;
-            let first = (a - 1.0).clamp(0.0, last) as usize;
-            (first, (b + 1.0).clamp(0.0, last) as usize)
-        };
-        let (i0, i1) = range(cell(lo[0], px), cell(hi[0], px));
-        let (j0, j1) = range(cell(lo[1], py), cell(hi[1], py));
+        let ([i0, j0], [i1, j1]) = st.sample_cells(px, py, n);
         for j in j0..=j1 {
             for k in j * n + i0..=j * n + i1 {
                 let (x, y) = positions[k];
@@ -755,10 +754,15 @@ fn raster_tile(
                     }
                 }
                 candidates[local].push(t);
-                for (slot, &(x, y)) in samples[span.clone()].iter_mut().zip(&positions[span]) {
-                    if let Some(key) = st.test(x, y) {
-                        if key > slot.1 || (key == slot.1 && st.id < slot.0) {
-                            *slot = (st.id, key);
+                let ([i0, j0], [i1, j1]) = st.sample_cells(px, py, n);
+                for j in j0..=j1 {
+                    for k in span.start + j * n + i0..=span.start + j * n + i1 {
+                        let (x, y) = positions[k];
+                        if let Some(key) = st.test(x, y) {
+                            let slot = &mut samples[k];
+                            if key > slot.1 || (key == slot.1 && st.id < slot.0) {
+                                *slot = (st.id, key);
+                            }
                         }
                     }
                 }
