@@ -357,8 +357,6 @@ fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f
     shade_lit(scene, bvh, prepared, tri, x, y, KnownLights::NONE)
 }
 
-/// [`shade`], with some lights' visibility known (`known`): only the
-/// others cast a shadow ray.
 /// Lights (by index modulo this) that keep their own last occluder.
 const SHADOW_CACHE_LIGHTS: usize = 16;
 
@@ -371,6 +369,8 @@ thread_local! {
         const { std::cell::RefCell::new([Occluder::NONE; SHADOW_CACHE_LIGHTS]) };
 }
 
+/// [`shade`], with some lights' visibility known (`known`): only the
+/// others cast a shadow ray.
 fn shade_lit(
     scene: &Scene,
     bvh: &Bvh,
