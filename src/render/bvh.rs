@@ -11,9 +11,13 @@ use glam::{DVec3, Vec3};
 const LEAF_SIZE: usize = 4;
 /// Candidate split planes per node: SAH_BINS − 1 between equal bins.
 const SAH_BINS: usize = 16;
-/// Deepest a traversal stack goes; a build deeper than this splits at the
-/// median instead, which halves the count at every level.
+/// Deepest the surface area heuristic builds; below it the build splits at
+/// the median, which halves the count at every level, so no leaf lies
+/// deeper than MAX_DEPTH + 32 (u32 triangle indices).
 const MAX_DEPTH: usize = 48;
+/// Room for a traversal of the four-wide tree: each level leaves at most
+/// three siblings waiting, and it is no deeper than the binary tree.
+const STACK_SIZE: usize = 3 * (MAX_DEPTH + 32) + 1;
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
@@ -180,7 +184,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return false;
         }
-        let mut stack = [0u32; 128];
+        let mut stack = [0u32; STACK_SIZE];
         let mut top = 1usize;
         while top > 0 {
             top -= 1;
@@ -214,10 +218,9 @@ impl Bvh {
                     continue;
                 }
                 if count == 0 {
-                    if top < stack.len() {
-                        stack[top] = child;
-                        top += 1;
-                    }
+                    // In bounds by STACK_SIZE's argument.
+                    stack[top] = child;
+                    top += 1;
                     continue;
                 }
                 for k in child..child + count {
