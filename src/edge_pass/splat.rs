@@ -289,6 +289,9 @@ pub(crate) fn clip_to_pixels(
         }
     };
     let needed = 2.0 + crossings(0) + crossings(1);
+    if !needed.is_finite() {
+        return; // a point at infinity: no length in any pixel
+    }
     let mut on_stack = [0.0f64; 16];
     let mut on_heap = Vec::new();
     // Two spare places against rounding in the count.

@@ -48,6 +48,7 @@ pub struct Camera {
     pub height: usize,
     /// [`Camera::scale_of`] the projection and height, kept because every
     /// projection needs it (a tangent per point was 6% of the edge pass).
+    /// A camera is not changed once built.
     pixel_scale: f64,
 }
 
