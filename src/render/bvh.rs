@@ -421,21 +421,29 @@ fn hit(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> bool {
 mod tests {
     use super::*;
 
-    #[test]
-    fn finds_the_blocker_and_respects_ignore_and_range() {
-        // A grid of small triangles in the plane z = 1.
+    /// A 20 × 20 grid of small triangles, one in the lower-left half of
+    /// each 0.1 cell near the plane z = 1; in column i the first corner is
+    /// raised by `tilt`·i.
+    fn triangle_grid(tilt: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let mut positions = Vec::new();
         let mut triangles = Vec::new();
         for i in 0..20 {
             for j in 0..20 {
                 let base = positions.len() as u32;
                 let (x, y) = (i as f32 * 0.1, j as f32 * 0.1);
-                positions.push(Vec3::new(x, y, 1.0));
+                positions.push(Vec3::new(x, y, 1.0 + tilt * i as f32));
                 positions.push(Vec3::new(x + 0.1, y, 1.0));
                 positions.push(Vec3::new(x, y + 0.1, 1.0));
                 triangles.push([base, base + 1, base + 2]);
             }
         }
+        (positions, triangles)
+    }
+
+    #[test]
+    fn finds_the_blocker_and_respects_ignore_and_range() {
+        // A grid of small triangles in the plane z = 1.
+        let (positions, triangles) = triangle_grid(0.0);
         let bvh = Bvh::build(&positions, &triangles);
         let up = DVec3::Z;
         // Through the lower-left half of cell (3, 4).
@@ -500,18 +508,7 @@ mod tests {
     /// is remembered (the right one, a wrong one, an ignored one, none).
     #[test]
     fn remembered_occluder_never_changes_the_answer() {
-        let mut positions = Vec::new();
-        let mut triangles = Vec::new();
-        for i in 0..20 {
-            for j in 0..20 {
-                let base = positions.len() as u32;
-                let (x, y) = (i as f32 * 0.1, j as f32 * 0.1);
-                positions.push(Vec3::new(x, y, 1.0 + 0.01 * i as f32));
-                positions.push(Vec3::new(x + 0.1, y, 1.0));
-                positions.push(Vec3::new(x, y + 0.1, 1.0));
-                triangles.push([base, base + 1, base + 2]);
-            }
-        }
+        let (positions, triangles) = triangle_grid(0.01);
         let bvh = Bvh::build(&positions, &triangles);
         let mut last = Occluder::NONE;
         let mut blocked = 0;
