@@ -142,6 +142,20 @@ impl PartialWeights {
     }
 }
 
+/// Σ_i weight_i · values_i, per quantity.
+fn weighted_sum(
+    values: &[[f64; QUANTITIES]],
+    weights: impl Iterator<Item = f64>,
+) -> [f64; QUANTITIES] {
+    let mut sum = [0.0; QUANTITIES];
+    for (v, weight) in values.iter().zip(weights) {
+        for (s, vk) in sum.iter_mut().zip(v) {
+            *s += weight * vk;
+        }
+    }
+    sum
+}
+
 /// P_0 .. P_n at ξ, by P_{k+1} = ((2k + 1) ξ P_k − k P_{k−1}) / (k + 1).
 fn legendre_values(xi: f64, n: usize) -> [f64; MAX_NODES + 1] {
     let mut p = [0.0; MAX_NODES + 1];
@@ -338,27 +352,18 @@ pub fn slice_responses_along(
             }
             o.moment += q[6];
         };
+        // The piece's integral over x in [0, 1]: the rule's sum.
+        let whole = weighted_sum(values, rule.iter().map(|&(_, wgt)| wgt));
         if slice + 1 >= bounds.len() - 1 || hi <= bounds[slice + 1] {
             // The whole piece lies in one slice: the rule itself.
-            let mut q = [0.0; QUANTITIES];
-            for (v, &(_, wgt)) in values.iter().zip(rule) {
-                for (qk, vk) in q.iter_mut().zip(v) {
-                    *qk += wgt * len * vk;
-                }
-            }
-            add(slice, q);
+            add(slice, whole.map(|q| q * len));
             continue;
         }
         let partial = PartialWeights::get();
         let mut done = [0.0; QUANTITIES];
         while slice + 1 < bounds.len() - 1 && bounds[slice + 1] < hi {
             let omega = partial.at(rule.len(), (bounds[slice + 1] - lo) / len);
-            let mut upto = [0.0; QUANTITIES];
-            for (v, o) in values.iter().zip(&omega) {
-                for (u, vk) in upto.iter_mut().zip(v) {
-                    *u += o * vk;
-                }
-            }
+            let upto = weighted_sum(values, omega.iter().copied());
             add(
                 slice,
                 [0, 1, 2, 3, 4, 5, 6].map(|k| (upto[k] - done[k]) * len),
@@ -368,12 +373,6 @@ pub fn slice_responses_along(
         }
         // The rest of the piece: the rule's own sum (the interpolant's
         // integral over [0, 1]) less what the earlier slices took.
-        let mut whole = [0.0; QUANTITIES];
-        for (v, &(_, wgt)) in values.iter().zip(rule) {
-            for (qk, vk) in whole.iter_mut().zip(v) {
-                *qk += wgt * vk;
-            }
-        }
         add(
             slice,
             [0, 1, 2, 3, 4, 5, 6].map(|k| (whole[k] - done[k]) * len),

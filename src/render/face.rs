@@ -170,8 +170,6 @@ impl ScreenTri {
         }
     }
 
-    /// The depth key at (x, y) if the point is inside.
-    #[inline]
     /// The first and last sample cells (i, j) of pixel (px, py)'s n × n
     /// grid that the triangle's screen box reaches, with one spare cell
     /// each side: sample (i, j) lies in cell (i, j) (see
@@ -191,6 +189,33 @@ impl ScreenTri {
         )
     }
 
+    /// Rasterise into one pixel's n × n samples (`positions` and
+    /// `samples` of that pixel): each sample the triangle covers takes it
+    /// where its depth key is larger (nearer), or equal with a smaller id.
+    fn rasterise(
+        &self,
+        px: usize,
+        py: usize,
+        n: usize,
+        positions: &[(f64, f64)],
+        samples: &mut [(u32, f64)],
+    ) {
+        let ([i0, j0], [i1, j1]) = self.sample_cells(px, py, n);
+        for j in j0..=j1 {
+            for k in j * n + i0..=j * n + i1 {
+                let (x, y) = positions[k];
+                if let Some(key) = self.test(x, y) {
+                    let slot = &mut samples[k];
+                    if key > slot.1 || (key == slot.1 && self.id < slot.0) {
+                        *slot = (self.id, key);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The depth key at (x, y) if the point is inside.
+    #[inline]
     fn test(&self, x: f64, y: f64) -> Option<f64> {
         let [a, b, c] = self.xy;
         let e = |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
@@ -676,18 +701,7 @@ fn raster_pixel(
         if st.front && st.overlaps_pixel(px as f64, py as f64) {
             overlapping.push(st.id);
         }
-        let ([i0, j0], [i1, j1]) = st.sample_cells(px, py, n);
-        for j in j0..=j1 {
-            for k in j * n + i0..=j * n + i1 {
-                let (x, y) = positions[k];
-                if let Some(key) = st.test(x, y) {
-                    let slot = &mut out[k];
-                    if key > slot.1 || (key == slot.1 && st.id < slot.0) {
-                        *slot = (st.id, key);
-                    }
-                }
-            }
-        }
+        st.rasterise(px, py, n, &positions, &mut out);
     }
     let missed = overlapping.iter().any(|id| !out.iter().any(|s| s.0 == *id));
     (out, missed)
@@ -700,6 +714,8 @@ fn raster_pixel(
 struct TileRaster {
     /// Per pixel (row-major in the tile) its n × n samples, contiguous.
     samples: Vec<(u32, f64)>,
+    /// n × n.
+    per_pixel: usize,
     missed: Vec<bool>,
     candidates: Vec<Vec<u32>>,
 }
@@ -707,8 +723,7 @@ struct TileRaster {
 impl TileRaster {
     /// The samples of the tile's pixel `local`.
     fn pixel(&self, local: usize) -> &[(u32, f64)] {
-        let nn = self.samples.len() / self.missed.len();
-        &self.samples[local * nn..(local + 1) * nn]
+        &self.samples[local * self.per_pixel..(local + 1) * self.per_pixel]
     }
 }
 
@@ -754,18 +769,7 @@ fn raster_tile(
                     }
                 }
                 candidates[local].push(t);
-                let ([i0, j0], [i1, j1]) = st.sample_cells(px, py, n);
-                for j in j0..=j1 {
-                    for k in span.start + j * n + i0..=span.start + j * n + i1 {
-                        let (x, y) = positions[k];
-                        if let Some(key) = st.test(x, y) {
-                            let slot = &mut samples[k];
-                            if key > slot.1 || (key == slot.1 && st.id < slot.0) {
-                                *slot = (st.id, key);
-                            }
-                        }
-                    }
-                }
+                st.rasterise(px, py, n, &positions[span.clone()], &mut samples[span]);
             }
         }
     }
@@ -780,6 +784,7 @@ fn raster_tile(
         .collect();
     TileRaster {
         samples,
+        per_pixel: nn,
         missed,
         candidates,
     }
