@@ -165,11 +165,10 @@ pub const TABLE_SIZE: usize = 32;
 pub fn albedo_table() -> &'static [[f64; TABLE_SIZE]; TABLE_SIZE] {
     static TABLE: OnceLock<Box<[[f64; TABLE_SIZE]; TABLE_SIZE]>> = OnceLock::new();
     TABLE.get_or_init(|| {
-        use rayon::prelude::*;
         let mut t = Box::new([[0.0; TABLE_SIZE]; TABLE_SIZE]);
         let step = 1.0 / (TABLE_SIZE - 1) as f64;
         // Rows in parallel: each entry is its own quadrature (0.2 s in all).
-        t.par_iter_mut().enumerate().for_each(|(r, row)| {
+        super::fill_rows(&mut t[..], |r, row| {
             let rho = r as f64 * step;
             for (m, e) in row.iter_mut().enumerate() {
                 *e = albedo(m as f64 * step, rho * rho);

@@ -86,10 +86,9 @@ fn s_slice(z_index: usize) -> &'static Slice {
         let ior = ior_from_f0(z.powi(4));
         let f0 = fresnel::f0_from_ior(ior);
         let factor = |cos: f64| ((fresnel::dielectric(cos, ior) - f0) / (1.0 - f0)).clamp(0.0, 1.0);
-        use rayon::prelude::*;
         let mut t = Box::new([[0.0; S_SIZE]; S_SIZE]);
         // Rows in parallel: each entry is its own quadrature.
-        t.par_iter_mut().enumerate().for_each(|(r, row)| {
+        super::fill_rows(&mut t[..], |r, row| {
             let rough = (r as f64 / n).clamp(1e-4, 1.0);
             let alpha = rough * rough;
             for (m, s) in row.iter_mut().enumerate() {
