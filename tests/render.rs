@@ -11,7 +11,10 @@
 //! bounds of scenes.json, set below these tolerances (suite.py check). A
 //! check a build does not yet meet goes in KNOWN_FAILURES, with its
 //! measured value printed; every other check is asserted. The list is
-//! empty: every check holds.
+//! empty: every check holds. The edge and composite checks are then run
+//! again with the corners' pixels included (the reference's masks off),
+//! which the corner patches make hold, except on scenes whose corners are
+//! not modelled (CORNERS_NOT_MODELLED): printed there, not asserted.
 
 mod util;
 
@@ -25,6 +28,14 @@ use util::*;
 
 /// (scene, layer, check): not met yet, and why (see the README's status).
 const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[];
+
+/// Scenes whose corners the edge pass does not model, so that the checks
+/// with the corners' pixels included (no reference masks) are printed but
+/// not asserted, and why.
+const CORNERS_NOT_MODELLED: &[(&str, &str)] = &[(
+    "hex_prism",
+    "its 60° side edges meet the caps where the fillets' trims and a rolling ball disagree: no corner patch is drawn, and Blender's patch there is no sphere",
+)];
 
 fn known(scene: &str, layer: &str, check: &str) -> Option<&'static str> {
     KNOWN_FAILURES
@@ -55,6 +66,39 @@ fn layers_match_cycles_on_every_comparison_scene() {
         let out = dir.path().join(format!("{name}.exr"));
         write_frame(&frame, &out, &options).unwrap();
         let subpixel = name == "box_subpixel";
+        // With the corners' pixels included: the edge and composite layers
+        // against the whole reference, corner patches and all.
+        for layer in [Layer::Edge, Layer::Composite] {
+            let mut o = CompareOptions::new(layer);
+            o.tolerances.subpixel = subpixel;
+            o.reference_masks = false;
+            let c = compare(&out, &references, &o).unwrap();
+            let m = &c.metrics;
+            table.push_str(&format!(
+                "{name:18} {:9} flux {:+.4} rmse {:.4} (3×3 {:.4}) mae {:.4}  corners included\n",
+                layer.name(),
+                m.flux_ratio - 1.0,
+                m.rel_rmse,
+                m.rel_rmse_blur3,
+                m.rel_mae
+            ));
+            let not_modelled = CORNERS_NOT_MODELLED.iter().find(|k| k.0 == name);
+            for check in c.checks.iter().filter(|c| !c.ok) {
+                match not_modelled {
+                    Some((_, why)) => table.push_str(&format!(
+                        "    corners not modelled, {}: {:.4} > {} ({why})\n",
+                        check.name, check.value, check.tolerance
+                    )),
+                    None => failures.push(format!(
+                        "{name} {} with corners: {} = {:.5} > {}",
+                        layer.name(),
+                        check.name,
+                        check.value,
+                        check.tolerance
+                    )),
+                }
+            }
+        }
         for layer in Layer::ALL {
             let mut o = CompareOptions::new(layer);
             o.tolerances.subpixel = subpixel;
@@ -516,4 +560,43 @@ fn radius_and_angle_sweep_against_brute_force() {
     }
     eprintln!("\nedge layer against the brute-force integral:\n{table}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Corner patches: every corner of the bevelled cube is a sphere patch
+/// whose centre lies r inside each of its three faces and r from the
+/// vertex along each edge (a rolling ball's corner), and an L-bracket's
+/// vertices on its concave edge get none.
+#[test]
+fn cube_corners_are_rolling_ball_patches() {
+    use edgeflux::edge_pass::{corner::find_corners, splat};
+    use edgeflux::render::scene::build;
+    for (name, expect_all) in [("cube_four_lights", true), ("l_bracket_sun", false)] {
+        let file = fixture(&format!("comparison/{name}.glb"));
+        let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+        let stored = edgeflux::stored::read_stored(&loaded.document)
+            .unwrap()
+            .expect("an annotated file");
+        let scene = build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap();
+        let ends = splat::ends_by_vertex(&scene.edges, scene.extent);
+        let trims = splat::trims(&scene.edges, scene.extent);
+        let corners = find_corners(&scene.edges, &trims, &ends);
+        for c in &corners {
+            for n in c.normals {
+                let depth = (c.vertex - c.centre).dot(n);
+                assert!(
+                    (depth - c.radius).abs() < 1e-9 * scene.extent,
+                    "{name}: {depth}"
+                );
+            }
+            // Every fillet at the patch is convex.
+            let near = |p: glam::DVec3| (p - c.vertex).length() < 1e-9 * scene.extent;
+            for e in scene.edges.iter().filter(|e| near(e.p0) || near(e.p1)) {
+                assert!(!e.concave, "{name}: a patch beside a concave edge");
+            }
+        }
+        // The cube's eight; the bracket's twelve vertices but the two at
+        // the ends of its concave edge.
+        assert_eq!(corners.len(), if expect_all { 8 } else { 10 }, "{name}");
+        eprintln!("{name}: {} corner patches", corners.len());
+    }
 }

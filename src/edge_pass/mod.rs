@@ -4,6 +4,7 @@
 
 pub mod blinn;
 pub mod brute;
+pub mod corner;
 pub mod integral;
 pub mod response;
 pub mod splat;

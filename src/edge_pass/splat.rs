@@ -83,6 +83,8 @@ pub struct EdgeBuffers {
     pub edge_id: Vec<u32>,
     /// Edges drawn (some part in view).
     pub drawn: usize,
+    /// Corner patches drawn (some part in view).
+    pub corners: usize,
 }
 
 /// The light of every slice at one point along an edge.
@@ -146,18 +148,32 @@ fn cumulative_share(c: f64, x: f64) -> f64 {
 }
 
 /// This edge's splats, merged per pixel within one splat step.
-struct EdgeSplats {
-    splats: Vec<Splat>,
+pub(super) struct EdgeSplats {
+    pub(super) splats: Vec<Splat>,
     step_start: usize,
 }
 
 impl EdgeSplats {
+    pub(super) fn new() -> Self {
+        EdgeSplats {
+            splats: Vec::new(),
+            step_start: 0,
+        }
+    }
+
     /// Begin a step: later adds merge only with this step's splats.
-    fn begin_step(&mut self) {
+    pub(super) fn begin_step(&mut self) {
         self.step_start = self.splats.len();
     }
 
-    fn add(&mut self, pixel: u32, rgb: [f64; 3], diffuse: [f64; 3], area: f64, cut: f64) {
+    pub(super) fn add(
+        &mut self,
+        pixel: u32,
+        rgb: [f64; 3],
+        diffuse: [f64; 3],
+        area: f64,
+        cut: f64,
+    ) {
         let current = &mut self.splats[self.step_start..];
         if let Some(s) = current.iter_mut().rev().find(|s| s.pixel == pixel) {
             for c in 0..3 {
@@ -179,7 +195,7 @@ impl EdgeSplats {
 }
 
 /// The pixel holding screen point `p`, if it is on screen.
-fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
+pub(super) fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
     let (x, y) = (p.0.floor(), p.1.floor());
     (x >= 0.0 && y >= 0.0 && x < width as f64 && y < height as f64)
         .then(|| (y as usize * width + x as usize) as u32)
@@ -187,7 +203,7 @@ fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
 
 /// One pixel's share of one edge.
 #[derive(Clone, Copy)]
-struct Splat {
+pub(super) struct Splat {
     pixel: u32,
     /// Specular flux.
     rgb: [f32; 3],
@@ -197,10 +213,14 @@ struct Splat {
     cut: f32,
 }
 
-/// How far each edge's fillet is cut back from [P0, P1] (world units),
-/// where other fillets meet it at a vertex: the longest r' tan(θ'/2) /
-/// sin(angle) of the non-collinear edges there, at most half the edge.
-pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
+/// Every edge end under its vertex (vertex key, edge, end 0 or 1), and
+/// for each end (index 2 × edge + end) the range of its vertex's run.
+pub type EndsByVertex = (Vec<((i64, i64, i64), u32, u8)>, Vec<(u32, u32)>);
+
+/// The edge ends sorted so that the ends at one vertex are one run.
+/// Vertices are keyed on a grid of 1e-6 of the scene's size (sort, not a
+/// hash map: 1.2M ends at 1M triangles).
+pub fn ends_by_vertex(edges: &[WorldEdge], extent: f64) -> EndsByVertex {
     let q = |p: DVec3| {
         let s = 1e6 / extent;
         (
@@ -209,15 +229,12 @@ pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
             (p.z * s).round() as i64,
         )
     };
-    // Every edge end under its vertex key, sorted: each vertex's ends are
-    // then one run (sort, not a hash map: 1.2M ends at 1M triangles).
     let mut ends: Vec<((i64, i64, i64), u32, u8)> = edges
         .par_iter()
         .enumerate()
         .flat_map_iter(|(i, e)| [(q(e.p0), i as u32, 0u8), (q(e.p1), i as u32, 1u8)])
         .collect();
     ends.par_sort_unstable();
-    // The run of ends at each edge end (index 2i + end).
     let mut run_of = vec![(0u32, 0u32); 2 * edges.len()];
     let mut start = 0;
     while start < ends.len() {
@@ -230,6 +247,18 @@ pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
         }
         start = stop;
     }
+    (ends, run_of)
+}
+
+/// How far each edge's fillet is cut back from [P0, P1] (world units),
+/// where other fillets meet it at a vertex: the longest r' tan(θ'/2) /
+/// sin(angle) of the non-collinear edges there, at most half the edge.
+pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
+    trims_at(edges, &ends_by_vertex(edges, extent))
+}
+
+/// [`trims`], from the edge ends already gathered by vertex.
+fn trims_at(edges: &[WorldEdge], (ends, run_of): &EndsByVertex) -> Vec<[f64; 2]> {
     edges
         .par_iter()
         .enumerate()
@@ -346,32 +375,46 @@ fn visible(
     sy: f64,
     depth: f64,
 ) -> bool {
+    let own = [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))];
+    visible_beside(scene, faces, &own, e.p0, (sx, sy, depth))
+}
+
+/// Whether a point of a blend (screen position and camera depth `at`) is
+/// visible in the face pass's buffers, beside its own faces `own`
+/// (triangle id, plane normal; every plane passes through `anchor`): the
+/// blend is hidden only when the nearest sample sees a surface that is
+/// neither of them nor coplanar with one (seen from its front) and lies
+/// nearer than the point.
+pub(super) fn visible_beside(
+    scene: &Scene,
+    faces: &FaceBuffers,
+    own: &[(u32, DVec3)],
+    anchor: DVec3,
+    at: (f64, f64, f64),
+) -> bool {
+    let (sx, sy, depth) = at;
     if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
         return false;
     }
     let k = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
     let tri = faces.sample_tri[k];
-    if tri == u32::MAX || tri == e.faces[0] || tri == e.faces[1] {
+    if tri == u32::MAX || own.iter().any(|&(t, _)| t == tri) {
         return true;
     }
     let seen = faces.sample_depth[k] as f64;
     if seen >= depth * (1.0 - 1e-6) {
         return true;
     }
-    // A surface coplanar with face A or B, seen from its front, is the
-    // fillet's own neighbourhood (a face split into several triangles).
+    // A surface coplanar with an own face, seen from its front, is the
+    // blend's own neighbourhood (a face split into several triangles).
     let n = scene.face_normals[tri as usize].as_dvec3();
     let p = scene.positions[scene.triangles[tri as usize][0] as usize].as_dvec3();
     let view = scene.camera.view_direction(p);
-    for (face, normal) in [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))] {
-        let _ = face;
+    own.iter().any(|&(_, normal)| {
         let aligned = n.dot(normal).abs() > 1.0 - 1e-6;
-        let in_plane = (p - e.p0).dot(normal).abs() <= 1e-6 * scene.extent;
-        if aligned && in_plane && normal.dot(view) > 0.0 {
-            return true;
-        }
-    }
-    false
+        let in_plane = (p - anchor).dot(normal).abs() <= 1e-6 * scene.extent;
+        aligned && in_plane && normal.dot(view) > 0.0
+    })
 }
 
 /// K = |n_s·J m| / |T × V| at world point `x` for edge direction `t_dir`
@@ -400,7 +443,7 @@ fn projection_factor(
     Some((n_s[0] * jm[0] + n_s[1] * jm[1]).abs() / txv_len)
 }
 
-fn face_b_normal(e: &WorldEdge) -> DVec3 {
+pub(super) fn face_b_normal(e: &WorldEdge) -> DVec3 {
     let th = e.phi[1] - e.phi[0];
     th.cos() * e.u + th.sin() * e.w
 }
@@ -415,10 +458,7 @@ fn draw_edge(
     trim: [f64; 2],
 ) -> Vec<Splat> {
     let cam = &scene.camera;
-    let mut out = EdgeSplats {
-        splats: Vec::new(),
-        step_start: 0,
-    };
+    let mut out = EdgeSplats::new();
     let axis = e.p1 - e.p0;
     let len = axis.length();
     if len <= 0.0 || e.radius <= 0.0 {
@@ -918,7 +958,8 @@ pub fn render_edges(
     progress: &indicatif::ProgressBar,
 ) -> EdgeBuffers {
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let trims = trims(&scene.edges, scene.extent);
+    let ends = ends_by_vertex(&scene.edges, scene.extent);
+    let trims = trims_at(&scene.edges, &ends);
     progress.set_length(scene.edges.len() as u64);
     let per_edge: Vec<Vec<Splat>> = scene
         .edges
@@ -930,6 +971,11 @@ pub fn render_edges(
             s
         })
         .collect();
+    let corners = super::corner::find_corners(&scene.edges, &trims, &ends);
+    let per_corner: Vec<Vec<Splat>> = corners
+        .par_iter()
+        .map(|c| super::corner::draw_corner(scene, bvh, faces, prepared, c))
+        .collect();
     // Accumulate in edge order: the same sums whatever the thread count.
     let mut radiance = vec![[0.0f64; 3]; w * h];
     let mut diffuse = vec![[0.0f64; 3]; w * h];
@@ -938,19 +984,22 @@ pub fn render_edges(
     let mut best = vec![(0.0f32, 0u32); w * h];
     let mut drawn = 0;
     let mut own: Vec<(u32, f32)> = Vec::new();
+    let mut accumulate = |s: &Splat| {
+        let p = s.pixel as usize;
+        for c in 0..3 {
+            radiance[p][c] += s.rgb[c] as f64;
+            diffuse[p][c] += s.diffuse[c] as f64;
+        }
+        coverage[p] += s.area as f64;
+        cut[p] += s.cut as f64;
+    };
     for (e, splats) in scene.edges.iter().zip(&per_edge) {
         if !splats.is_empty() {
             drawn += 1;
         }
         own.clear();
         for s in splats {
-            let p = s.pixel as usize;
-            for c in 0..3 {
-                radiance[p][c] += s.rgb[c] as f64;
-                diffuse[p][c] += s.diffuse[c] as f64;
-            }
-            coverage[p] += s.area as f64;
-            cut[p] += s.cut as f64;
+            accumulate(s);
             own.push((s.pixel, s.area));
         }
         // This edge's coverage per pixel (in splat order within a pixel, so
@@ -969,7 +1018,10 @@ pub fn render_edges(
             }
         }
     }
+    // Then the corner patches, in vertex order; they claim no edge id.
+    per_corner.iter().flatten().for_each(&mut accumulate);
     EdgeBuffers {
+        corners: per_corner.iter().filter(|s| !s.is_empty()).count(),
         radiance: radiance.iter().map(|p| p.map(|v| v as f32)).collect(),
         diffuse: diffuse.iter().map(|p| p.map(|v| v as f32)).collect(),
         coverage: coverage.iter().map(|&a| a.min(1.0) as f32).collect(),

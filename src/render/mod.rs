@@ -123,6 +123,8 @@ pub struct Summary {
     pub triangles: usize,
     pub edges: usize,
     pub edges_drawn: usize,
+    /// Corner patches drawn (some part in view).
+    pub corners_drawn: usize,
     pub lights: usize,
     pub default_lights: bool,
     pub camera: String,
@@ -135,13 +137,15 @@ impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "rendered in {:.2} s (faces {:.2} s, edges {:.2} s): {} triangles, {} edges ({} in view), {} light{}{}, camera {}",
+            "rendered in {:.2} s (faces {:.2} s, edges {:.2} s): {} triangles, {} edges ({} in view), {} corner{}, {} light{}{}, camera {}",
             self.seconds,
             self.face_seconds,
             self.edge_seconds,
             self.triangles,
             self.edges,
             self.edges_drawn,
+            self.corners_drawn,
+            if self.corners_drawn == 1 { "" } else { "s" },
             self.lights,
             if self.lights == 1 { "" } else { "s" },
             if self.default_lights { " (default rig)" } else { "" },
@@ -243,6 +247,7 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
         triangles: scene.triangles.len(),
         edges: scene.edges.len(),
         edges_drawn: edge.drawn,
+        corners_drawn: edge.corners,
         lights: scene.lights.len(),
         default_lights: scene.default_lights,
         camera: scene.camera.name.clone(),

@@ -120,6 +120,27 @@ impl Camera {
         }
     }
 
+    /// Pixels² of screen per unit of world area at `p` that faces the
+    /// viewer; a surface element dA of normal N covers dA (N·V) times
+    /// this. Perspective: dA (N·V)/d² is its solid angle seen from the
+    /// eye, and the image plane at focal length f (in pixels) gives a
+    /// solid angle dω the area f² dω / cos³γ at angle γ off the axis, so
+    /// with z = d cos γ the factor is f² d / z³. Orthographic: s².
+    pub fn area_scale(&self, p: DVec3) -> f64 {
+        let s = self.scale();
+        match self.projection {
+            Projection::Perspective { .. } => {
+                let q = p - self.eye;
+                let z = -q.dot(self.back);
+                if z <= 0.0 {
+                    return 0.0;
+                }
+                s * s * q.length() / (z * z * z)
+            }
+            Projection::Orthographic { .. } => s * s,
+        }
+    }
+
     /// The 2×3 Jacobian of the pixel projection at camera-space point `c`,
     /// applied to the world vector `d`.
     pub fn project_vector(&self, c: DVec3, d: DVec3) -> [f64; 2] {

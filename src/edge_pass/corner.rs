@@ -1,0 +1,546 @@
+//! Corner sprites: the sphere patch where three convex fillets of one
+//! radius meet at a vertex, the corner of a rolling-ball blend (Blender's
+//! Bevel makes exactly this sphere octant at a cube corner, physics notes
+//! §5).
+//!
+//! At vertex P with faces of unit normals n1, n2, n3, the ball of radius r
+//! that touches the three planes from inside has its centre C at
+//! nᵢ·(C − P) = −r; the patch is the sphere |X − C| = r over the normals N
+//! of the spherical triangle (n1, n2, n3), X = C + r N. Each fillet, a
+//! cylinder of the same radius, ends in the plane through C across its
+//! edge, in the great-circle arc between its faces' normals: the patch's
+//! boundary. That is where [`super::splat::trims`] cuts the fillets back
+//! at a cube corner; a vertex where the trims and the ball disagree by
+//! more than 1e-3 r (fillets of other radii or valences, concave edges)
+//! gets no patch, rather than one that would overlap or leave a gap.
+//!
+//! A pixel receives, per light, E r² ∫ G f(L, V; N)(N·L)(N·V) dΩ over the
+//! part of the patch it sees: E the light's irradiance, f the faces' BSDF,
+//! G = [`Camera::area_scale`] (pixels² per unit area facing the viewer),
+//! all taken at each point's own position. The integral runs over the flat
+//! triangle (n1, n2, n3) projected centrally onto the sphere: its point p
+//! has N = p/|p| and dΩ = (n_T·p)/|p|³ dA, n_T the flat triangle's unit
+//! normal. Adaptive cubature: Radon's 7-point rule of degree 5 on each
+//! triangle, split in four until its children's sum agrees with it to
+//! 1e-6 of the patch's total (pro rata by area) and each piece is at most
+//! half a pixel on screen. Each piece is splatted as a square of its
+//! screen size about its centre's projection, by exact area over the
+//! pixels, where the face pass's buffers show that centre (as for
+//! fillets); lights are tested for shadow once per corner, from the patch
+//! point nearest the lobe's peak.
+//!
+//! The patch replaces a parallelogram of each face at the vertex, the part
+//! that both fillets' face strips would take: its coverage goes to the cut
+//! layer, as the strips' does.
+
+use glam::{DMat3, DVec3};
+
+use super::splat::{face_b_normal, visible_beside, EdgeSplats, EndsByVertex, Splat};
+use crate::render::bvh::Bvh;
+use crate::render::face::FaceBuffers;
+use crate::render::scene::{Camera, Scene, WorldEdge};
+use crate::shade::principled::Prepared;
+
+/// Largest mismatch, in units of r, between a fillet's trim and the foot
+/// of the ball's centre on its edge.
+const TRIM_TOLERANCE: f64 = 1e-3;
+/// The cubature's target, relative to the patch's total.
+const CUBATURE_TOLERANCE: f64 = 1e-4;
+/// Largest piece on screen, in pixels.
+const PIECE_PX: f64 = 0.5;
+/// Most pieces of one patch.
+const MAX_PIECES: usize = 4096;
+
+/// A corner patch.
+#[derive(Clone, Debug)]
+pub struct Corner {
+    pub vertex: DVec3,
+    pub centre: DVec3,
+    pub radius: f64,
+    /// The three faces' unit normals, the corners of the patch's spherical
+    /// triangle of normals.
+    pub normals: [DVec3; 3],
+    /// One triangle of each face (global id), for visibility and shadows.
+    pub tris: [u32; 3],
+    pub material: u32,
+    /// The part of each face the patch replaces: the parallelogram
+    /// P, P + a, P + a + b, P + b, as (a, b).
+    pub face_corners: [(DVec3, DVec3); 3],
+}
+
+impl Corner {
+    /// The patch's own faces, as [`visible_beside`] takes them.
+    fn own(&self) -> [(u32, DVec3); 3] {
+        [0, 1, 2].map(|i| (self.tris[i], self.normals[i]))
+    }
+}
+
+/// The corner patches of `edges` (with their `trims` and their ends by
+/// vertex, [`super::splat::ends_by_vertex`]), in vertex order.
+pub fn find_corners(
+    edges: &[WorldEdge],
+    trims: &[[f64; 2]],
+    (ends, _): &EndsByVertex,
+) -> Vec<Corner> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < ends.len() {
+        let mut stop = start + 1;
+        while stop < ends.len() && ends[stop].0 == ends[start].0 {
+            stop += 1;
+        }
+        if stop - start == 3 {
+            let at: Vec<(usize, usize)> = ends[start..stop]
+                .iter()
+                .map(|&(_, i, end)| (i as usize, end as usize))
+                .collect();
+            if let Some(c) = corner_at(edges, trims, &at) {
+                out.push(c);
+            }
+        }
+        start = stop;
+    }
+    out
+}
+
+/// The patch where the three edge ends `at` (edge, end) meet, if they
+/// make one.
+fn corner_at(edges: &[WorldEdge], trims: &[[f64; 2]], at: &[(usize, usize)]) -> Option<Corner> {
+    let first = &edges[at[0].0];
+    let r = first.radius;
+    if r <= 0.0 {
+        return None;
+    }
+    for &(i, _) in at {
+        let e = &edges[i];
+        if e.concave || (e.radius - r).abs() > 1e-6 * r {
+            return None;
+        }
+    }
+    let vertex = if at[0].1 == 0 { first.p0 } else { first.p1 };
+    // The faces: the distinct normals among the edges' two each.
+    let mut normals: Vec<(DVec3, u32)> = Vec::with_capacity(3);
+    let mut face_of = |n: DVec3, tri: u32| -> Option<usize> {
+        if let Some(k) = normals.iter().position(|&(m, _)| m.dot(n) > 1.0 - 1e-6) {
+            return Some(k);
+        }
+        (normals.len() < 3).then(|| {
+            normals.push((n, tri));
+            normals.len() - 1
+        })
+    };
+    let mut sides = [[0usize; 2]; 3];
+    for (k, &(i, _)) in at.iter().enumerate() {
+        let e = &edges[i];
+        sides[k] = [
+            face_of(e.u, e.faces[0])?,
+            face_of(face_b_normal(e), e.faces[1])?,
+        ];
+        if sides[k][0] == sides[k][1] {
+            return None;
+        }
+    }
+    if normals.len() != 3 {
+        return None;
+    }
+    let n = [normals[0].0, normals[1].0, normals[2].0];
+    // nᵢ·C = nᵢ·P − r.
+    let m = DMat3::from_cols(n[0], n[1], n[2]).transpose();
+    if m.determinant().abs() < 1e-6 {
+        return None;
+    }
+    let rhs = DVec3::new(n[0].dot(vertex), n[1].dot(vertex), n[2].dot(vertex)) - DVec3::splat(r);
+    let centre = m.inverse() * rhs;
+    // Each fillet must end where the ball begins.
+    let mut dirs = [DVec3::ZERO; 3];
+    let mut trim_at = [0.0; 3];
+    for (k, &(i, end)) in at.iter().enumerate() {
+        let e = &edges[i];
+        let other = if end == 0 { e.p1 } else { e.p0 };
+        dirs[k] = (other - vertex).try_normalize()?;
+        trim_at[k] = trims[i][end];
+        let foot = (centre - vertex).dot(dirs[k]);
+        if (foot - trim_at[k]).abs() > TRIM_TOLERANCE * r {
+            return None;
+        }
+    }
+    // Face f lies between the two edges that border it: the parallelogram
+    // within both strips, each r tan(θ/2) wide, has sides s_other / sin β
+    // along each edge (β the angle between them).
+    let mut face_corners = [(DVec3::ZERO, DVec3::ZERO); 3];
+    for (f, corner) in face_corners.iter_mut().enumerate() {
+        let bordering: Vec<usize> = (0..3).filter(|&k| sides[k].contains(&f)).collect();
+        let [k1, k2] = bordering[..] else {
+            return None;
+        };
+        let strip = |k: usize| {
+            let e = &edges[at[k].0];
+            e.radius * (0.5 * (e.phi[1] - e.phi[0])).tan()
+        };
+        let sin_b = dirs[k1].cross(dirs[k2]).length();
+        if sin_b < 1e-6 {
+            return None;
+        }
+        *corner = (
+            dirs[k1] * (strip(k2) / sin_b),
+            dirs[k2] * (strip(k1) / sin_b),
+        );
+    }
+    Some(Corner {
+        vertex,
+        centre,
+        radius: r,
+        normals: n,
+        tris: [normals[0].1, normals[1].1, normals[2].1],
+        material: first.material,
+        face_corners,
+    })
+}
+
+/// Radon's 7-point rule of degree 5 on a triangle: barycentric
+/// coordinates and weights (summing to 1).
+fn radon_rule() -> [([f64; 3], f64); 7] {
+    let s = 15f64.sqrt();
+    let (a1, b1, w1) = (
+        (6.0 - s) / 21.0,
+        (9.0 + 2.0 * s) / 21.0,
+        (155.0 - s) / 1200.0,
+    );
+    let (a2, b2, w2) = (
+        (6.0 + s) / 21.0,
+        (9.0 - 2.0 * s) / 21.0,
+        (155.0 + s) / 1200.0,
+    );
+    [
+        ([1.0 / 3.0; 3], 9.0 / 40.0),
+        ([a1, a1, b1], w1),
+        ([a1, b1, a1], w1),
+        ([b1, a1, a1], w1),
+        ([a2, a2, b2], w2),
+        ([a2, b2, a2], w2),
+        ([b2, a2, a2], w2),
+    ]
+}
+
+/// Specular (3), diffuse (3) and coverage: what a piece of patch sends.
+type Sums = [f64; 7];
+
+/// The flux of one corner patch, as splats.
+pub(super) fn draw_corner(
+    scene: &Scene,
+    bvh: &Bvh,
+    faces: &FaceBuffers,
+    prepared: &[Prepared],
+    corner: &Corner,
+) -> Vec<Splat> {
+    let cam = &scene.camera;
+    let mut out = EdgeSplats::new();
+    let (r, centre) = (corner.radius, corner.centre);
+    let Some(mid) = cam.project(centre) else {
+        return out.splats;
+    };
+    // Pixels per world unit at the corner.
+    let px = cam.area_scale(centre).sqrt();
+    let margin = 2.0 * r * px + 2.0;
+    if mid.0 < -margin
+        || mid.1 < -margin
+        || mid.0 > cam.width as f64 + margin
+        || mid.1 > cam.height as f64 + margin
+    {
+        return out.splats;
+    }
+    let material = &prepared[corner.material as usize];
+    let [n1, n2, n3] = corner.normals;
+    let flat_normal = (n2 - n1).cross(n3 - n1).normalize();
+    // Oriented outwards, away from the sphere's centre.
+    let flat_normal = if flat_normal.dot(n1) < 0.0 {
+        -flat_normal
+    } else {
+        flat_normal
+    };
+    let own = corner.own();
+    let eps = 1e-6 * scene.extent;
+
+    // Lights, each tested for shadow once, from the patch point whose normal
+    // is nearest its half vector.
+    // N lies in the spherical triangle when it is on the inner side of
+    // each great circle through two of its corners.
+    let orientation = n1.dot(n2.cross(n3)).signum();
+    let inside = |n: DVec3| {
+        [(n1, n2), (n2, n3), (n3, n1)]
+            .iter()
+            .all(|&(a, b)| orientation * n.dot(a.cross(b)) >= 0.0)
+            && n.dot(n1 + n2 + n3) > 0.0
+    };
+    let view_c = cam.view_direction(centre);
+    let lit: Vec<_> = scene
+        .lights
+        .iter()
+        .filter(|light| {
+            let Some(inc) = light.incident(centre) else {
+                return false;
+            };
+            let Some(h) = (inc.to_light + view_c).try_normalize() else {
+                return false;
+            };
+            let candidates = [
+                n1,
+                n2,
+                n3,
+                (n1 + n2).normalize(),
+                (n2 + n3).normalize(),
+                (n3 + n1).normalize(),
+                (n1 + n2 + n3).normalize(),
+            ];
+            let mut best = candidates
+                .into_iter()
+                .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
+                .unwrap_or(n1);
+            if inside(h) {
+                best = h;
+            }
+            // The patch lies inside the sharp corner: start where the ray
+            // leaves it, through the first of the faces' planes it crosses
+            // (the corner being convex, it meets none of them again).
+            let x = centre + best * r;
+            let l = inc.to_light;
+            let exit = corner
+                .normals
+                .iter()
+                .filter(|n| n.dot(l) > 0.0)
+                .map(|n| -(x - corner.vertex).dot(*n) / n.dot(l))
+                .fold(f64::INFINITY, f64::min);
+            let exit = if exit.is_finite() { exit.max(0.0) } else { 0.0 };
+            let origin = x + l * (exit + eps);
+            let reach = if inc.distance.is_finite() {
+                inc.distance - exit - 2.0 * eps
+            } else {
+                f64::INFINITY
+            };
+            !bvh.occluded(origin, l, reach, &corner.tris)
+        })
+        .collect();
+
+    // The integrand at flat point p: what the patch sends per unit flat area.
+    let integrand = |p: DVec3| -> Sums {
+        let mut out = [0.0; 7];
+        let len = p.length();
+        let n = p / len;
+        let x = centre + r * n;
+        let v = cam.view_direction(x);
+        let nv = n.dot(v);
+        if nv <= 0.0 {
+            return out;
+        }
+        let g = cam.area_scale(x) * r * r * flat_normal.dot(p) / (len * len * len);
+        out[6] = g * nv;
+        if lit.is_empty() {
+            return out;
+        }
+        let setup = material.setup(nv);
+        for light in &lit {
+            let Some(inc) = light.incident(x) else {
+                continue;
+            };
+            let l = inc.to_light;
+            let nl = n.dot(l);
+            if nl <= 0.0 {
+                continue;
+            }
+            let h = (l + v).normalize();
+            let (d, s) = setup.eval_cos_split(nl, nv, n.dot(h), h.dot(l));
+            for c in 0..3 {
+                out[c] += g * nv * inc.irradiance[c] * s[c];
+                out[3 + c] += g * nv * inc.irradiance[c] * d[c];
+            }
+        }
+        out
+    };
+    let rule = radon_rule();
+    // Radon's rule on a triangle, and the gap to the degree-2 rule of its
+    // edge midpoints (weights ⅓) on the same triangle: the piece's error
+    // indicator, an overestimate where the integrand is smooth.
+    let estimate = |t: &[DVec3; 3]| -> (Sums, f64, f64) {
+        let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
+        let mut sum = [0.0; 7];
+        for &(b, w) in &rule {
+            let f = integrand(t[0] * b[0] + t[1] * b[1] + t[2] * b[2]);
+            for (s, fk) in sum.iter_mut().zip(f) {
+                *s += w * area * fk;
+            }
+        }
+        let mut low = [0.0; 7];
+        for (p, q) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let f = integrand(0.5 * (p + q));
+            for (s, fk) in low.iter_mut().zip(f) {
+                *s += area / 3.0 * fk;
+            }
+        }
+        let flux_gap = (0..6).map(|c| sum[c] - low[c]).sum::<f64>().abs();
+        (sum, flux_gap, (sum[6] - low[6]).abs())
+    };
+    let children = |t: &[DVec3; 3]| -> [[DVec3; 3]; 4] {
+        let (a, b, c) = (t[0], t[1], t[2]);
+        let (ab, bc, ca) = (0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a));
+        [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
+    };
+    let flux = |s: &Sums| s[0] + s[1] + s[2] + s[3] + s[4] + s[5];
+    // Screen size of a piece: its widest chord on the sphere, in pixels.
+    let size_px = |t: &[DVec3; 3]| {
+        let (a, b, c) = (t[0].normalize(), t[1].normalize(), t[2].normalize());
+        r * px * (a - b).length().max((b - c).length()).max((c - a).length())
+    };
+
+    // Split until every piece is at most PIECE_PX on screen; then, while
+    // the pieces' error indicators add up to more than CUBATURE_TOLERANCE
+    // of the totals, split the piece with the largest share of them.
+    struct Piece {
+        tri: [DVec3; 3],
+        sums: Sums,
+        flux_gap: f64,
+        cover_gap: f64,
+    }
+    let make = |tri: [DVec3; 3]| {
+        let (sums, flux_gap, cover_gap) = estimate(&tri);
+        Piece {
+            tri,
+            sums,
+            flux_gap,
+            cover_gap,
+        }
+    };
+    let mut pieces = vec![make([n1, n2, n3])];
+    let mut i = 0;
+    while i < pieces.len() && pieces.len() < MAX_PIECES {
+        if size_px(&pieces[i].tri) > PIECE_PX {
+            let kids = children(&pieces[i].tri);
+            pieces.swap_remove(i);
+            pieces.extend(kids.map(make));
+        } else {
+            i += 1;
+        }
+    }
+    let total_flux: f64 = pieces.iter().map(|p| flux(&p.sums)).sum();
+    let total_cover: f64 = pieces.iter().map(|p| p.sums[6]).sum();
+    if total_cover <= 0.0 {
+        return out.splats; // the patch faces away
+    }
+    let share = |p: &Piece| {
+        let f = if total_flux > 0.0 {
+            p.flux_gap / total_flux
+        } else {
+            0.0
+        };
+        f.max(p.cover_gap / total_cover)
+    };
+    // A max-heap of (share, index), ties broken by index.
+    let key = |k: usize, p: &Piece| (ordered(share(p)), k);
+    let mut heap: std::collections::BinaryHeap<(u64, usize)> =
+        pieces.iter().enumerate().map(|(k, p)| key(k, p)).collect();
+    let mut gap: f64 = pieces.iter().map(share).sum();
+    let mut split = vec![false; pieces.len()];
+    while gap > CUBATURE_TOLERANCE && pieces.len() + 3 <= MAX_PIECES {
+        let Some((_, k)) = heap.pop() else {
+            break;
+        };
+        gap -= share(&pieces[k]);
+        split[k] = true;
+        for tri in children(&pieces[k].tri) {
+            let p = make(tri);
+            gap += share(&p);
+            heap.push(key(pieces.len(), &p));
+            pieces.push(p);
+            split.push(false);
+        }
+    }
+    let leaves: Vec<([DVec3; 3], Sums)> = pieces
+        .iter()
+        .zip(&split)
+        .filter(|(_, &s)| !s)
+        .map(|(p, _)| (p.tri, p.sums))
+        .collect();
+    // Splat each visible piece in a deterministic order.
+    for (t, s) in &leaves {
+        if s.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        let n = ((t[0] + t[1] + t[2]) / 3.0).normalize();
+        let Some(at) = cam.project(centre + r * n) else {
+            continue;
+        };
+        if !visible_beside(scene, faces, &own, corner.vertex, at) {
+            continue;
+        }
+        let side = size_px(t).max(1e-3);
+        out.begin_step();
+        splat_square(&mut out, cam, at, side, |pixel, frac| {
+            (
+                pixel,
+                [s[0] * frac, s[1] * frac, s[2] * frac],
+                [s[3] * frac, s[4] * frac, s[5] * frac],
+                s[6] * frac,
+                0.0,
+            )
+        });
+    }
+    // The faces' parallelograms the patch replaces, seen from their front.
+    for (f, &(a, b)) in corner.face_corners.iter().enumerate() {
+        let normal = corner.normals[f];
+        let p = corner.vertex;
+        if normal.dot(cam.view_direction(p)) <= 0.0 {
+            continue;
+        }
+        let size = (a.length() + b.length()) * px;
+        let q = ((size / PIECE_PX).ceil() as usize).clamp(1, 64);
+        let cell_area = a.cross(b).length() / (q * q) as f64;
+        for i in 0..q {
+            for j in 0..q {
+                let x = p + a * ((i as f64 + 0.5) / q as f64) + b * ((j as f64 + 0.5) / q as f64);
+                let Some(at) = cam.project(x) else {
+                    continue;
+                };
+                if !visible_beside(scene, faces, &own, corner.vertex, at) {
+                    continue;
+                }
+                let cover = cam.area_scale(x) * cell_area * normal.dot(cam.view_direction(x));
+                let side = (a.length().max(b.length()) / q as f64 * px).max(1e-3);
+                out.begin_step();
+                splat_square(&mut out, cam, at, side, |pixel, frac| {
+                    (pixel, [0.0; 3], [0.0; 3], 0.0, cover * frac)
+                });
+            }
+        }
+    }
+    out.splats
+}
+
+/// Spread a square of side `side` pixels centred at `at` over the pixels
+/// by exact area: `make(pixel, fraction)` gives the splat's parts.
+fn splat_square(
+    out: &mut EdgeSplats,
+    cam: &Camera,
+    at: (f64, f64, f64),
+    side: f64,
+    make: impl Fn(u32, f64) -> (u32, [f64; 3], [f64; 3], f64, f64),
+) {
+    let (x0, x1) = (at.0 - 0.5 * side, at.0 + 0.5 * side);
+    let (y0, y1) = (at.1 - 0.5 * side, at.1 + 0.5 * side);
+    let (w, h) = (cam.width as i64, cam.height as i64);
+    let area = side * side;
+    for py in (y0.floor() as i64).max(0)..=(y1.floor() as i64).min(h - 1) {
+        let dy = (y1.min((py + 1) as f64) - y0.max(py as f64)).max(0.0);
+        for px in (x0.floor() as i64).max(0)..=(x1.floor() as i64).min(w - 1) {
+            let dx = (x1.min((px + 1) as f64) - x0.max(px as f64)).max(0.0);
+            let frac = dx * dy / area;
+            if frac > 0.0 {
+                let (pixel, rgb, diffuse, cover, cut) = make((py * w + px) as u32, frac);
+                out.add(pixel, rgb, diffuse, cover, cut);
+            }
+        }
+    }
+}
+
+/// A non-negative f64 as a key that orders as the number does.
+fn ordered(x: f64) -> u64 {
+    x.max(0.0).to_bits()
+}
