@@ -44,6 +44,39 @@ fn known(scene: &str, layer: &str, check: &str) -> Option<&'static str> {
         .map(|k| k.3)
 }
 
+/// A failed check: printed in the table with its excuse (a label and a
+/// reason), or else a failure.
+fn record(
+    table: &mut String,
+    failures: &mut Vec<String>,
+    what: &str,
+    check: &edgeflux::compare::Check,
+    excuse: Option<(&str, &str)>,
+) {
+    match excuse {
+        Some((label, why)) => table.push_str(&format!(
+            "    {label} {}: {:.4} > {} ({why})\n",
+            check.name, check.value, check.tolerance
+        )),
+        None => failures.push(format!(
+            "{what}: {} = {:.5} > {}",
+            check.name, check.value, check.tolerance
+        )),
+    }
+}
+
+/// One line of the comparison table.
+fn metrics_row(name: &str, layer: Layer, m: &edgeflux::compare::Metrics, note: &str) -> String {
+    format!(
+        "{name:18} {:9} flux {:+.4} rmse {:.4} (3×3 {:.4}) mae {:.4}{note}\n",
+        layer.name(),
+        m.flux_ratio - 1.0,
+        m.rel_rmse,
+        m.rel_rmse_blur3,
+        m.rel_mae
+    )
+}
+
 #[test]
 fn layers_match_cycles_on_every_comparison_scene() {
     let dir = tempfile::tempdir().unwrap();
@@ -73,45 +106,21 @@ fn layers_match_cycles_on_every_comparison_scene() {
             o.tolerances.subpixel = subpixel;
             o.reference_masks = false;
             let c = compare(&out, &references, &o).unwrap();
-            let m = &c.metrics;
-            table.push_str(&format!(
-                "{name:18} {:9} flux {:+.4} rmse {:.4} (3×3 {:.4}) mae {:.4}  corners included\n",
-                layer.name(),
-                m.flux_ratio - 1.0,
-                m.rel_rmse,
-                m.rel_rmse_blur3,
-                m.rel_mae
-            ));
-            let not_modelled = CORNERS_NOT_MODELLED.iter().find(|k| k.0 == name);
+            table.push_str(&metrics_row(name, layer, &c.metrics, "  corners included"));
+            let not_modelled = CORNERS_NOT_MODELLED
+                .iter()
+                .find(|k| k.0 == name)
+                .map(|k| ("corners not modelled", k.1));
+            let what = format!("{name} {} with corners", layer.name());
             for check in c.checks.iter().filter(|c| !c.ok) {
-                match not_modelled {
-                    Some((_, why)) => table.push_str(&format!(
-                        "    corners not modelled, {}: {:.4} > {} ({why})\n",
-                        check.name, check.value, check.tolerance
-                    )),
-                    None => failures.push(format!(
-                        "{name} {} with corners: {} = {:.5} > {}",
-                        layer.name(),
-                        check.name,
-                        check.value,
-                        check.tolerance
-                    )),
-                }
+                record(&mut table, &mut failures, &what, check, not_modelled);
             }
         }
         for layer in Layer::ALL {
             let mut o = CompareOptions::new(layer);
             o.tolerances.subpixel = subpixel;
             let c = compare(&out, &references, &o).unwrap();
-            let m = &c.metrics;
-            table.push_str(&format!(
-                "{name:18} {:9} flux {:+.4} rmse {:.4} (3×3 {:.4}) mae {:.4}\n",
-                layer.name(),
-                m.flux_ratio - 1.0,
-                m.rel_rmse,
-                m.rel_rmse_blur3,
-                m.rel_mae
-            ));
+            table.push_str(&metrics_row(name, layer, &c.metrics, ""));
             for check in &c.checks {
                 let key = if check.name.starts_with("edge ") {
                     "band"
@@ -125,19 +134,9 @@ fn layers_match_cycles_on_every_comparison_scene() {
                 if check.ok {
                     continue;
                 }
-                match known(name, layer.name(), key) {
-                    Some(why) => table.push_str(&format!(
-                        "    KNOWN FAILURE {}: {:.4} > {} ({why})\n",
-                        check.name, check.value, check.tolerance
-                    )),
-                    None => failures.push(format!(
-                        "{name} {}: {} = {:.5} > {}",
-                        layer.name(),
-                        check.name,
-                        check.value,
-                        check.tolerance
-                    )),
-                }
+                let excuse = known(name, layer.name(), key).map(|why| ("KNOWN FAILURE", why));
+                let what = format!("{name} {}", layer.name());
+                record(&mut table, &mut failures, &what, check, excuse);
             }
         }
     }

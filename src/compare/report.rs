@@ -276,7 +276,7 @@ pub fn write_report(dir: &Path, comparisons: &[Comparison]) -> Result<PathBuf> {
         if c.excluded_pixels > 0 {
             let _ = writeln!(
                 html,
-                "<p>{} pixels are left out of the checks (grey in the difference): around projected corners, where Cycles cannot converge the corner glints, and around edges whose Blender fillet is only approximate.</p>",
+                "<p>{} pixels are left out of the checks (grey in the difference): around projected corners (only some corners have a patch; compare with --no-reference-masks to include them) and around edges whose Blender fillet is only approximate.</p>",
                 c.excluded_pixels
             );
         }

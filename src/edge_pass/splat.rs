@@ -32,8 +32,8 @@
 //! coplanar with them (seen from their front) and lies nearer than the
 //! point. The light's visibility is a shadow ray from the fillet point
 //! facing it. Fillets are trimmed at vertices where other fillets meet, by
-//! the other fillet's tangent length r' tan(θ'/2) / sin(angle): the corner
-//! patch itself is not drawn.
+//! the other fillet's tangent length r' tan(θ'/2) / sin(angle); the corner
+//! patch between them is [`super::corner`]'s, where it is a rolling ball's.
 
 use glam::DVec3;
 use rayon::prelude::*;
