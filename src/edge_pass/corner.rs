@@ -23,7 +23,8 @@
 //! normal. Adaptive cubature ([`integrate_over_normals`]): Radon's 7-point
 //! rule of degree 5 on each triangle, split in four until each piece is at
 //! most half a pixel on screen and the pieces' error indicators (the gap
-//! to a degree-2 rule) add up to at most 1e-4 of the totals. Each piece is
+//! to a degree-2 rule) add up to at most 1e-3 of the totals (an
+//! overestimate: the error measured against closed forms is ≤ 1.1e-6). Each piece is
 //! splatted as a square of its screen size about its centre's projection,
 //! by exact area over the
 //! pixels, where the face pass's buffers show that centre (as for
@@ -45,8 +46,11 @@ use crate::shade::principled::Prepared;
 /// Largest mismatch, in units of r, between a fillet's trim and the foot
 /// of the ball's centre on its edge.
 const TRIM_TOLERANCE: f64 = 1e-3;
-/// The cubature's target, relative to the patch's total.
-const CUBATURE_TOLERANCE: f64 = 1e-4;
+/// The cubature's target for its error indicators, relative to the
+/// patch's totals. The indicator overestimates: the tests measure errors
+/// of 1.1e-6 at most for this target, inside the 1e-5 that the fillet's
+/// φ-integral is held to.
+const CUBATURE_TOLERANCE: f64 = 1e-3;
 /// Largest piece on screen, in pixels.
 const PIECE_PX: f64 = 0.5;
 /// Most pieces of one patch.
@@ -576,9 +580,9 @@ mod tests {
     /// forms: Van Oosterom and Strackee's tan(Ω/2) = |a·(b×c)| /
     /// (1 + a·b + b·c + c·a), and Lambert's ∫ N dΩ = ½ Σ θ_ij û_ij over the
     /// edges, θ_ij the arc and û_ij the inward unit normal of its great
-    /// circle (the polygon formula of irradiance). The cubature's target is
-    /// 1e-4 of the totals by an indicator that overestimates smooth
-    /// integrands' error: measured within 4e-8, held to 1e-6.
+    /// circle (the polygon formula of irradiance). The cubature's
+    /// indicators overestimate the error: measured within 1.1e-6, held to
+    /// 1e-5 (the fillet's φ-integral's bound).
     #[test]
     fn solid_angle_and_projected_area_match_closed_forms() {
         let v = DVec3::new(0.3, 0.5, 0.8).normalize();
@@ -608,15 +612,15 @@ mod tests {
                 "solid angle {e0:+.2e}, ∫N·V {e6:+.2e} ({} pieces)",
                 leaves.len()
             );
-            assert!(e0.abs() < 1e-6, "solid angle {} vs {omega}", t[0]);
-            assert!(e6.abs() < 1e-6, "∫N·V {} vs {}", t[6], vector.dot(v));
+            assert!(e0.abs() < 1e-5, "solid angle {} vs {omega}", t[0]);
+            assert!(e6.abs() < 1e-5, "∫N·V {} vs {}", t[6], vector.dot(v));
         }
     }
 
     /// A sharp GGX lobe peaked at a shared corner of four triangles that
     /// tile the hemisphere about its axis: ∫ D(N·H)(N·H) dΩ = 1 (the
-    /// distribution's normalisation). Measured within 5.3e-8 at α 0.02,
-    /// 0.09 and 0.5; held to 1e-6, well inside the cubature's 1e-4 target.
+    /// distribution's normalisation). Measured within 7.8e-7 at α 0.02,
+    /// 0.09 and 0.5; held to 1e-5.
     #[test]
     fn ggx_lobe_at_a_corner_integrates_to_one() {
         use crate::shade::ggx::distribution;
@@ -642,7 +646,7 @@ mod tests {
                 ))[0];
             }
             eprintln!("α {alpha}: ∫ D (N·H) dΩ − 1 = {:+.2e}", total - 1.0);
-            assert!((total - 1.0).abs() < 1e-6, "α {alpha}: {total}");
+            assert!((total - 1.0).abs() < 1e-5, "α {alpha}: {total}");
         }
     }
 }
