@@ -13,8 +13,9 @@
 //! measured value printed; every other check is asserted. The list is
 //! empty: every check holds. The edge and composite checks are then run
 //! again with the corners' pixels included (the reference's masks off),
-//! which the corner patches make hold, except on scenes whose corners are
-//! not modelled (CORNERS_NOT_MODELLED): printed there, not asserted.
+//! which the corner patches make hold, except on scenes whose reference
+//! has no exact corner (CORNERS_WITHOUT_EXACT_REFERENCE): printed there,
+//! not asserted.
 
 mod util;
 
@@ -29,12 +30,12 @@ use util::*;
 /// (scene, layer, check): not met yet, and why (see the README's status).
 const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[];
 
-/// Scenes whose corners the edge pass does not model, so that the checks
-/// with the corners' pixels included (no reference masks) are printed but
-/// not asserted, and why.
-const CORNERS_NOT_MODELLED: &[(&str, &str)] = &[(
+/// Scenes whose Cycles reference has no exact corner patch, so that the
+/// checks with the corners' pixels included (no reference masks) are
+/// printed but not asserted, and why.
+const CORNERS_WITHOUT_EXACT_REFERENCE: &[(&str, &str)] = &[(
     "hex_prism",
-    "its 60° side edges meet the caps where the fillets' trims and a rolling ball disagree: no corner patch is drawn, and Blender's patch there is no sphere",
+    "its corners join 60° and 90° fillets: Blender's patch there is built from elliptic profiles and the harness makes only the fillets exact, so our rolling-ball patch has no exact reference",
 )];
 
 fn known(scene: &str, layer: &str, check: &str) -> Option<&'static str> {
@@ -107,13 +108,13 @@ fn layers_match_cycles_on_every_comparison_scene() {
             o.reference_masks = false;
             let c = compare(&out, &references, &o).unwrap();
             table.push_str(&metrics_row(name, layer, &c.metrics, "  corners included"));
-            let not_modelled = CORNERS_NOT_MODELLED
+            let inexact = CORNERS_WITHOUT_EXACT_REFERENCE
                 .iter()
                 .find(|k| k.0 == name)
-                .map(|k| ("corners not modelled", k.1));
+                .map(|k| ("no exact corner reference,", k.1));
             let what = format!("{name} {} with corners", layer.name());
             for check in c.checks.iter().filter(|c| !c.ok) {
-                record(&mut table, &mut failures, &what, check, not_modelled);
+                record(&mut table, &mut failures, &what, check, inexact);
             }
         }
         for layer in Layer::ALL {
@@ -562,14 +563,21 @@ fn radius_and_angle_sweep_against_brute_force() {
 }
 
 /// Corner patches: every corner of the bevelled cube is a sphere patch
-/// whose centre lies r inside each of its three faces and r from the
-/// vertex along each edge (a rolling ball's corner), and an L-bracket's
-/// vertices on its concave edge get none.
+/// whose centre lies r inside each of its three faces, and whose fillets
+/// end r from the vertex, where the other fillets' strips begin (as
+/// splat::trims cuts them at right angles); the hex prism's corners are
+/// patches too, with their fillets cut back to the feet of the ball's
+/// centre; an L-bracket's vertices on its concave edge get none.
 #[test]
-fn cube_corners_are_rolling_ball_patches() {
+fn corners_are_rolling_ball_patches() {
     use edgeflux::edge_pass::{corner::find_corners, splat};
     use edgeflux::render::scene::build;
-    for (name, expect_all) in [("cube_four_lights", true), ("l_bracket_sun", false)] {
+    for (name, count, right_angled) in [
+        ("cube_four_lights", 8, true),
+        // Twelve vertices but the two at the ends of its concave edge.
+        ("l_bracket_sun", 10, true),
+        ("hex_prism", 12, false),
+    ] {
         let file = fixture(&format!("comparison/{name}.glb"));
         let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
         let stored = edgeflux::stored::read_stored(&loaded.document)
@@ -577,25 +585,30 @@ fn cube_corners_are_rolling_ball_patches() {
             .expect("an annotated file");
         let scene = build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap();
         let ends = splat::ends_by_vertex(&scene.edges, scene.extent);
+        let corners = find_corners(&scene.edges, &ends);
         let trims = splat::trims(&scene.edges, scene.extent);
-        let corners = find_corners(&scene.edges, &trims, &ends);
+        let tol = 1e-9 * scene.extent;
         for c in &corners {
             for n in c.normals {
                 let depth = (c.vertex - c.centre).dot(n);
-                assert!(
-                    (depth - c.radius).abs() < 1e-9 * scene.extent,
-                    "{name}: {depth}"
-                );
+                assert!((depth - c.radius).abs() < tol, "{name}: {depth}");
             }
-            // Every fillet at the patch is convex.
-            let near = |p: glam::DVec3| (p - c.vertex).length() < 1e-9 * scene.extent;
-            for e in scene.edges.iter().filter(|e| near(e.p0) || near(e.p1)) {
+            for &(i, end, foot) in &c.trims {
+                let e = &scene.edges[i];
                 assert!(!e.concave, "{name}: a patch beside a concave edge");
+                // The foot of the centre on the edge's line, and the centre
+                // r from that line (on the fillet's axis).
+                let p = if end == 0 { e.p0 } else { e.p1 };
+                let d = ((if end == 0 { e.p1 } else { e.p0 }) - p).normalize();
+                let off = c.centre - p;
+                assert!((off.dot(d) - foot).abs() < tol, "{name}");
+                if right_angled {
+                    assert!((foot - c.radius).abs() < tol, "{name}: {foot}");
+                    assert!((foot - trims[i][end]).abs() < tol, "{name}");
+                }
             }
         }
-        // The cube's eight; the bracket's twelve vertices but the two at
-        // the ends of its concave edge.
-        assert_eq!(corners.len(), if expect_all { 8 } else { 10 }, "{name}");
+        assert_eq!(corners.len(), count, "{name}");
         eprintln!("{name}: {} corner patches", corners.len());
     }
 }

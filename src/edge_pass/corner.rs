@@ -9,10 +9,10 @@
 //! of the spherical triangle (n1, n2, n3), X = C + r N. Each fillet, a
 //! cylinder of the same radius, ends in the plane through C across its
 //! edge, in the great-circle arc between its faces' normals: the patch's
-//! boundary. That is where [`super::splat::trims`] cuts the fillets back
-//! at a cube corner; a vertex where the trims and the ball disagree by
-//! more than 1e-3 r (fillets of other radii or valences, concave edges)
-//! gets no patch, rather than one that would overlap or leave a gap.
+//! boundary. The fillets are cut back to there (at a cube corner that is
+//! where [`super::splat::trims`] cuts them anyway). Vertices with concave
+//! edges, fillets of other radii or other valences, or a foot of the
+//! centre beyond an edge's middle get no patch.
 //!
 //! A pixel receives, per light, E r² ∫ G f(L, V; N)(N·L)(N·V) dΩ over the
 //! part of the patch it sees: E the light's irradiance, f the faces' BSDF,
@@ -31,9 +31,8 @@
 //! fillets); lights are tested for shadow once per corner, from the patch
 //! point nearest the lobe's peak.
 //!
-//! The patch replaces a parallelogram of each face at the vertex, the part
-//! that both fillets' face strips would take: its coverage goes to the cut
-//! layer, as the strips' does.
+//! The patch and the fillets' ends replace a quadrilateral of each face at
+//! the vertex: its coverage goes to the cut layer, as the strips' does.
 
 use glam::{DMat3, DVec3};
 
@@ -43,9 +42,6 @@ use crate::render::face::FaceBuffers;
 use crate::render::scene::{Camera, Scene, WorldEdge};
 use crate::shade::principled::Prepared;
 
-/// Largest mismatch, in units of r, between a fillet's trim and the foot
-/// of the ball's centre on its edge.
-const TRIM_TOLERANCE: f64 = 1e-3;
 /// The cubature's target for its error indicators, relative to the
 /// patch's totals. The indicator overestimates: the tests measure errors
 /// of 1.1e-6 at most for this target, inside the 1e-5 that the fillet's
@@ -68,9 +64,13 @@ pub struct Corner {
     /// One triangle of each face (global id), for visibility and shadows.
     pub tris: [u32; 3],
     pub material: u32,
-    /// The part of each face the patch replaces: the parallelogram
-    /// P, P + a, P + a + b, P + b, as (a, b).
-    pub face_corners: [(DVec3, DVec3); 3],
+    /// The part of each face the patch replaces: the quadrilateral
+    /// P, F1, T, F2 (vertex, the two fillets' ends on the face's edges, and
+    /// where the ball touches the face).
+    pub face_corners: [[DVec3; 4]; 3],
+    /// Where each fillet must end for the patch to join it: (edge, end,
+    /// distance from the vertex), the foot of the ball's centre on the edge.
+    pub trims: [(usize, usize, f64); 3],
 }
 
 impl Corner {
@@ -80,13 +80,9 @@ impl Corner {
     }
 }
 
-/// The corner patches of `edges` (with their `trims` and their ends by
-/// vertex, [`super::splat::ends_by_vertex`]), in vertex order.
-pub fn find_corners(
-    edges: &[WorldEdge],
-    trims: &[[f64; 2]],
-    (ends, _): &EndsByVertex,
-) -> Vec<Corner> {
+/// The corner patches of `edges` (with their ends by vertex,
+/// [`super::splat::ends_by_vertex`]), in vertex order.
+pub fn find_corners(edges: &[WorldEdge], (ends, _): &EndsByVertex) -> Vec<Corner> {
     let mut out = Vec::new();
     let mut start = 0;
     while start < ends.len() {
@@ -99,7 +95,7 @@ pub fn find_corners(
                 .iter()
                 .map(|&(_, i, end)| (i as usize, end as usize))
                 .collect();
-            if let Some(c) = corner_at(edges, trims, &at) {
+            if let Some(c) = corner_at(edges, &at) {
                 out.push(c);
             }
         }
@@ -110,7 +106,7 @@ pub fn find_corners(
 
 /// The patch where the three edge ends `at` (edge, end) meet, if they
 /// make one.
-fn corner_at(edges: &[WorldEdge], trims: &[[f64; 2]], at: &[(usize, usize)]) -> Option<Corner> {
+fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
     let first = &edges[at[0].0];
     let r = first.radius;
     if r <= 0.0 {
@@ -156,40 +152,34 @@ fn corner_at(edges: &[WorldEdge], trims: &[[f64; 2]], at: &[(usize, usize)]) -> 
     }
     let rhs = DVec3::new(n[0].dot(vertex), n[1].dot(vertex), n[2].dot(vertex)) - DVec3::splat(r);
     let centre = m.inverse() * rhs;
-    // Each fillet must end where the ball begins.
+    // Each fillet ends where the ball's centre projects onto its edge: the
+    // plane across the edge through C cuts the fillet's cylinder in the
+    // ball's own great circle there. An end beyond the edge's middle (or
+    // behind the vertex) would overlap the other end: no patch.
     let mut dirs = [DVec3::ZERO; 3];
-    let mut trim_at = [0.0; 3];
+    let mut trims = [(0usize, 0usize, 0.0); 3];
     for (k, &(i, end)) in at.iter().enumerate() {
         let e = &edges[i];
         let other = if end == 0 { e.p1 } else { e.p0 };
         dirs[k] = (other - vertex).try_normalize()?;
-        trim_at[k] = trims[i][end];
         let foot = (centre - vertex).dot(dirs[k]);
-        if (foot - trim_at[k]).abs() > TRIM_TOLERANCE * r {
+        if foot <= 0.0 || foot > 0.5 * (other - vertex).length() {
             return None;
         }
+        trims[k] = (i, end, foot);
     }
-    // Face f lies between the two edges that border it: the parallelogram
-    // within both strips, each r tan(θ/2) wide, has sides s_other / sin β
-    // along each edge (β the angle between them).
-    let mut face_corners = [(DVec3::ZERO, DVec3::ZERO); 3];
+    // Face f between the two edges that border it: the patch and the ends
+    // of those two fillets replace its corner P, F1, T, F2, with F_k the
+    // fillet's end on its edge and T = C + r n_f where the ball touches the
+    // face (on both fillets' tangent lines, across from F1 and F2).
+    let mut face_corners = [[DVec3::ZERO; 4]; 3];
     for (f, corner) in face_corners.iter_mut().enumerate() {
         let bordering: Vec<usize> = (0..3).filter(|&k| sides[k].contains(&f)).collect();
         let [k1, k2] = bordering[..] else {
             return None;
         };
-        let strip = |k: usize| {
-            let e = &edges[at[k].0];
-            e.radius * (0.5 * (e.phi[1] - e.phi[0])).tan()
-        };
-        let sin_b = dirs[k1].cross(dirs[k2]).length();
-        if sin_b < 1e-6 {
-            return None;
-        }
-        *corner = (
-            dirs[k1] * (strip(k2) / sin_b),
-            dirs[k2] * (strip(k1) / sin_b),
-        );
+        let end_of = |k: usize| vertex + dirs[k] * trims[k].2;
+        *corner = [vertex, end_of(k1), centre + r * n[f], end_of(k2)];
     }
     Some(Corner {
         vertex,
@@ -199,6 +189,7 @@ fn corner_at(edges: &[WorldEdge], trims: &[[f64; 2]], at: &[(usize, usize)]) -> 
         tris: [normals[0].1, normals[1].1, normals[2].1],
         material: first.material,
         face_corners,
+        trims,
     })
 }
 
@@ -379,19 +370,29 @@ pub(super) fn draw_corner(
             )
         });
     }
-    // The faces' parallelograms the patch replaces, seen from their front.
-    for (f, &(a, b)) in corner.face_corners.iter().enumerate() {
+    // The faces' corners the patch replaces, seen from their front: each
+    // quadrilateral in q × q cells of its bilinear map X(u, v), of area
+    // |X_u × X_v| du dv (linear in u and v on a planar quadrilateral, so
+    // the cell's midpoint gives it exactly).
+    for (f, quad) in corner.face_corners.iter().enumerate() {
         let normal = corner.normals[f];
-        let p = corner.vertex;
-        if normal.dot(cam.view_direction(p)) <= 0.0 {
+        let [q0, q1, q2, q3] = *quad;
+        if normal.dot(cam.view_direction(q0)) <= 0.0 {
             continue;
         }
-        let size = (a.length() + b.length()) * px;
+        let size = (q1 - q0).length().max((q3 - q0).length()) * px;
         let q = ((size / PIECE_PX).ceil() as usize).clamp(1, 64);
-        let cell_area = a.cross(b).length() / (q * q) as f64;
+        let du = 1.0 / q as f64;
         for i in 0..q {
             for j in 0..q {
-                let x = p + a * ((i as f64 + 0.5) / q as f64) + b * ((j as f64 + 0.5) / q as f64);
+                let (u, v) = ((i as f64 + 0.5) * du, (j as f64 + 0.5) * du);
+                let x = q0 * ((1.0 - u) * (1.0 - v))
+                    + q1 * (u * (1.0 - v))
+                    + q2 * (u * v)
+                    + q3 * ((1.0 - u) * v);
+                let xu = (q1 - q0) * (1.0 - v) + (q2 - q3) * v;
+                let xv = (q3 - q0) * (1.0 - u) + (q2 - q1) * u;
+                let cell_area = xu.cross(xv).length() * du * du;
                 let Some(at) = cam.project(x) else {
                     continue;
                 };
@@ -399,7 +400,7 @@ pub(super) fn draw_corner(
                     continue;
                 }
                 let cover = cam.area_scale(x) * cell_area * normal.dot(cam.view_direction(x));
-                let side = (a.length().max(b.length()) / q as f64 * px).max(1e-3);
+                let side = (xu.length().max(xv.length()) * du * px).max(1e-3);
                 out.begin_step();
                 splat_square(&mut out, cam, at, side, |pixel, frac| {
                     (pixel, [0.0; 3], [0.0; 3], 0.0, cover * frac)

@@ -32,8 +32,9 @@
 //! coplanar with them (seen from their front) and lies nearer than the
 //! point. The light's visibility is a shadow ray from the fillet point
 //! facing it. Fillets are trimmed at vertices where other fillets meet, by
-//! the other fillet's tangent length r' tan(θ'/2) / sin(angle); the corner
-//! patch between them is [`super::corner`]'s, where it is a rolling ball's.
+//! the other fillet's tangent length r' tan(θ'/2) / sin(angle); where the
+//! corner is a rolling ball's ([`super::corner`]), they end where its
+//! patch begins instead, and the patch is drawn.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -959,7 +960,14 @@ pub fn render_edges(
 ) -> EdgeBuffers {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let ends = ends_by_vertex(&scene.edges, scene.extent);
-    let trims = trims_at(&scene.edges, &ends);
+    let mut trims = trims_at(&scene.edges, &ends);
+    // Corner patches, and their fillets cut back to where they join them.
+    let corners = super::corner::find_corners(&scene.edges, &ends);
+    for c in &corners {
+        for &(i, end, foot) in &c.trims {
+            trims[i][end] = foot;
+        }
+    }
     progress.set_length(scene.edges.len() as u64);
     let per_edge: Vec<Vec<Splat>> = scene
         .edges
@@ -971,7 +979,6 @@ pub fn render_edges(
             s
         })
         .collect();
-    let corners = super::corner::find_corners(&scene.edges, &trims, &ends);
     let per_corner: Vec<Vec<Splat>> = corners
         .par_iter()
         .map(|c| super::corner::draw_corner(scene, bvh, faces, prepared, c))
