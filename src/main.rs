@@ -70,7 +70,9 @@ enum Command {
     /// BSDF Blender builds for a glTF material, under the file's
     /// KHR_lights_punctual lights (in Blender's units) with ray-traced
     /// shadows. Each annotated edge is then drawn as its fillet's exact
-    /// reflected flux per pixel (the luminous wireframe). An input that is
+    /// reflected flux per pixel (the luminous wireframe), and where three
+    /// convex fillets of one radius meet, the sphere patch a rolling ball
+    /// rounds the corner with. An input that is
     /// not annotated is annotated in memory with the defaults of
     /// `annotate`. Without lights, four point lights around the camera
     /// (the paper's rig) are used; without a camera, the scene is framed
