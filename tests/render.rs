@@ -441,6 +441,63 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
     }
 }
 
+/// The edge layer with its corner patches against the brute-force integral
+/// over the trimmed fillets and the patches' spheres
+/// ([`edgeflux::edge_pass::brute::specular_image_with_corners`]) on every
+/// pixel, corners included, of the convex boxes of the test above.
+/// Tolerances as there: total flux 0.1% and per-pixel relative RMSE 1%;
+/// measured 3e-5 and 0.53% (cube), 1e-5 and 0.42% (sub-pixel box). The
+/// cube's figure is 0.24% away from its corners: the rest is the
+/// brightest corner glints, about 1% off in a few pixels, where the
+/// pieces' flux is spread evenly over each piece's projection.
+#[test]
+fn corner_patches_match_a_brute_force_surface_integral() {
+    use edgeflux::render::scene::build;
+    use edgeflux::shade::principled::Model;
+    for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
+        let file = fixture(&format!("comparison/{name}.glb"));
+        let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+        let options = RenderOptions {
+            width: w,
+            height: h,
+            quiet: true,
+            ..Default::default()
+        };
+        let frame = render(&loaded, &options).unwrap();
+        let stored = edgeflux::stored::read_stored(&loaded.document)
+            .unwrap()
+            .expect("an annotated file");
+        let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+        let truth = edgeflux::edge_pass::brute::specular_image_with_corners(
+            &scene,
+            Model::Principled,
+            40.0,
+            100.0,
+        );
+        let ours: Vec<f64> = frame
+            .edge
+            .radiance
+            .iter()
+            .map(|p| (p[0] + p[1] + p[2]) as f64)
+            .collect();
+        let peak = truth.iter().cloned().fold(0.0, f64::max);
+        let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
+        for i in 0..w * h {
+            so += ours[i];
+            st += truth[i];
+            if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
+                se += (ours[i] - truth[i]).powi(2);
+                n += 1;
+            }
+        }
+        let flux = so / st - 1.0;
+        let rmse = (se / n as f64).sqrt() / (st / n as f64);
+        eprintln!("{name} with corners: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
+        assert!(flux.abs() < 0.001, "{name}: flux {flux}");
+        assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
+    }
+}
+
 /// Radius and turning-angle sweep of the edge pass against the brute-force
 /// integral over exact circular fillets (as
 /// `edge_layer_matches_a_brute_force_surface_integral`): prisms whose side

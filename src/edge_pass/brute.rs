@@ -15,11 +15,103 @@ use glam::DVec3;
 /// pixel of the edge's screen length and `across` per pixel of the
 /// fillet's screen width r θ (at least 4 each way).
 pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> Vec<f64> {
+    let untrimmed = vec![[0.0; 2]; scene.edges.len()];
+    fillets_image(scene, model, along, across, &untrimmed)
+}
+
+/// [`specular_image`] with the fillets cut back as the edge pass cuts them
+/// and its corner patches added, each sampled densely on its sphere:
+/// `across` elements per pixel of the patch's radius on screen each way
+/// (at least 16), every one shaded at its own point and its radiance ×
+/// projected area added to the pixel it projects into. Like the fillets,
+/// without visibility or shadows: the truth for a convex part in full view.
+pub fn specular_image_with_corners(
+    scene: &Scene,
+    model: Model,
+    along: f64,
+    across: f64,
+) -> Vec<f64> {
+    let (trims, corners) = super::splat::trims_and_corners(&scene.edges, scene.extent);
+    let mut img = fillets_image(scene, model, along, across, &trims);
+    let cam = &scene.camera;
+    let (w, h) = (cam.width, cam.height);
+    for c in &corners {
+        let material = scene.materials[c.material as usize];
+        let r_px = c.radius * cam.area_scale(c.centre).sqrt();
+        let m = ((r_px * across).ceil() as usize).max(16);
+        let [a, b, d] = c.normals;
+        let flat = (b - a).cross(d - a);
+        let flat_area = 0.5 * flat.length();
+        let flat_normal = flat.normalize();
+        let flat_normal = if flat_normal.dot(a) < 0.0 {
+            -flat_normal
+        } else {
+            flat_normal
+        };
+        // The m² sub-triangles of a barycentric grid, at their centroids.
+        let cell = flat_area / (m * m) as f64;
+        for i in 0..m {
+            for j in 0..m - i {
+                let mut tris = vec![[(i, j), (i + 1, j), (i, j + 1)]];
+                if i + j + 1 < m {
+                    tris.push([(i + 1, j), (i + 1, j + 1), (i, j + 1)]);
+                }
+                for t in tris {
+                    let (mut u, mut v) = (0.0, 0.0);
+                    for (ti, tj) in t {
+                        u += ti as f64 / (3 * m) as f64;
+                        v += tj as f64 / (3 * m) as f64;
+                    }
+                    let p = a + (b - a) * u + (d - a) * v;
+                    let len = p.length();
+                    let n = p / len;
+                    let d_omega = cell * flat_normal.dot(p) / (len * len * len);
+                    let x = c.centre + c.radius * n;
+                    let Some((sx, sy, _)) = cam.project(x) else {
+                        continue;
+                    };
+                    if sx < 0.0 || sy < 0.0 || sx >= w as f64 || sy >= h as f64 {
+                        continue;
+                    }
+                    let view = cam.view_direction(x);
+                    let nv = n.dot(view);
+                    if nv <= 0.0 {
+                        continue;
+                    }
+                    let setup = material.setup(model, nv);
+                    let mut radiance = 0.0;
+                    for light in &scene.lights {
+                        let Some(inc) = light.incident(x) else {
+                            continue;
+                        };
+                        let l = inc.to_light;
+                        let hv = (l + view).normalize();
+                        let (_, s) = setup.eval_cos_split(n.dot(l), nv, n.dot(hv), hv.dot(l));
+                        radiance += (0..3).map(|k| s[k] * inc.irradiance[k]).sum::<f64>();
+                    }
+                    let area = cam.area_scale(x) * c.radius * c.radius * nv * d_omega;
+                    img[sy as usize * w + sx as usize] += radiance * area;
+                }
+            }
+        }
+    }
+    img
+}
+
+/// The fillets' grey specular flux per pixel, each fillet cut back by
+/// `trims` (world units at P0 and P1) from its edge's ends.
+fn fillets_image(
+    scene: &Scene,
+    model: Model,
+    along: f64,
+    across: f64,
+    trims: &[[f64; 2]],
+) -> Vec<f64> {
     let cam = &scene.camera;
     let (w, h) = (cam.width, cam.height);
     let mut img = vec![0.0f64; w * h];
     let mut pieces = Vec::new();
-    for e in &scene.edges {
+    for (e, trim) in scene.edges.iter().zip(trims) {
         let material = scene.materials[e.material as usize];
         let (phi0, phi1) = (e.phi[0], e.phi[1]);
         let half = 0.5 * (phi1 - phi0);
@@ -36,12 +128,18 @@ pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> V
             crate::render::scene::Projection::Orthographic { .. } => e.radius * cam.scale(),
             _ => r_px,
         };
+        let len = axis.length();
+        let (t_lo, t_hi) = (trim[0] / len, 1.0 - trim[1] / len);
+        if len <= 0.0 || t_hi <= t_lo {
+            continue;
+        }
+        let len_px = len_px * (t_hi - t_lo);
         let nt = ((len_px * along).ceil() as usize).max(4);
         let nphi = ((r_px * (phi1 - phi0) * across).ceil() as usize).max(4);
-        let dt = 1.0 / nt as f64;
+        let dt = (t_hi - t_lo) / nt as f64;
         let dphi = (phi1 - phi0) / nphi as f64;
         for i in 0..nt {
-            let t = (i as f64 + 0.5) * dt;
+            let t = t_lo + (i as f64 + 0.5) * dt;
             for j in 0..nphi {
                 let phi = phi0 + (j as f64 + 0.5) * dphi;
                 let g = normal(phi);

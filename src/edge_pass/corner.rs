@@ -38,6 +38,7 @@ use glam::{DMat3, DVec3};
 
 use super::splat::{face_b_normal, visible_beside, EdgeSplats, EndsByVertex, Splat};
 use crate::render::bvh::Bvh;
+use crate::render::coverage::{area, HalfPlane, Polygon};
 use crate::render::face::FaceBuffers;
 use crate::render::scene::{Camera, Scene, WorldEdge};
 use crate::shade::principled::Prepared;
@@ -49,6 +50,9 @@ use crate::shade::principled::Prepared;
 const CUBATURE_TOLERANCE: f64 = 1e-3;
 /// Largest piece on screen, in pixels.
 const PIECE_PX: f64 = 0.5;
+/// Largest share of a patch's flux times its piece's size on screen, in
+/// pixels: how far the splat may misplace the flux.
+const SPLAT_TOLERANCE: f64 = 0.003;
 /// Most pieces of one patch.
 const MAX_PIECES: usize = 4096;
 
@@ -344,9 +348,9 @@ pub(super) fn draw_corner(
         out
     };
     let leaves = integrate_over_normals(corner.normals, &integrand, r * px);
-    // Screen size of a piece: its widest chord on the sphere, in pixels.
-    let size_px = |t: &[DVec3; 3]| r * px * widest_chord(t);
-    // Splat each visible piece in a deterministic order.
+    // Splat each visible piece in a deterministic order: over its projected
+    // triangle, by exact area.
+    let screen = |x: DVec3| cam.project(x).map(|p| [p.0, p.1]);
     for (t, s) in &leaves {
         if s.iter().all(|&v| v == 0.0) {
             continue;
@@ -358,22 +362,25 @@ pub(super) fn draw_corner(
         if !visible_beside(scene, faces, &own, corner.vertex, at) {
             continue;
         }
-        let side = size_px(t).max(1e-3);
+        let corners = t.map(|p| screen(centre + r * p.normalize()));
+        let [Some(a), Some(b), Some(c)] = corners else {
+            continue;
+        };
         out.begin_step();
-        splat_square(&mut out, cam, at, side, |pixel, frac| {
-            (
+        spread_triangle([a, b, c], [at.0, at.1], cam, |pixel, frac| {
+            out.add(
                 pixel,
                 [s[0] * frac, s[1] * frac, s[2] * frac],
                 [s[3] * frac, s[4] * frac, s[5] * frac],
                 s[6] * frac,
                 0.0,
-            )
+            );
         });
     }
     // The faces' corners the patch replaces, seen from their front: each
-    // quadrilateral in q × q cells of its bilinear map X(u, v), of area
-    // |X_u × X_v| du dv (linear in u and v on a planar quadrilateral, so
-    // the cell's midpoint gives it exactly).
+    // quadrilateral in q × q cells, each cell's projection (two triangles)
+    // added to the cut layer by its exact area in each pixel, where the
+    // face pass sees the cell's centre.
     for (f, quad) in corner.face_corners.iter().enumerate() {
         let normal = corner.normals[f];
         let [q0, q1, q2, q3] = *quad;
@@ -382,56 +389,87 @@ pub(super) fn draw_corner(
         }
         let size = (q1 - q0).length().max((q3 - q0).length()) * px;
         let q = ((size / PIECE_PX).ceil() as usize).clamp(1, 64);
+        let at_uv = |u: f64, v: f64| {
+            q0 * ((1.0 - u) * (1.0 - v))
+                + q1 * (u * (1.0 - v))
+                + q2 * (u * v)
+                + q3 * ((1.0 - u) * v)
+        };
         let du = 1.0 / q as f64;
         for i in 0..q {
             for j in 0..q {
-                let (u, v) = ((i as f64 + 0.5) * du, (j as f64 + 0.5) * du);
-                let x = q0 * ((1.0 - u) * (1.0 - v))
-                    + q1 * (u * (1.0 - v))
-                    + q2 * (u * v)
-                    + q3 * ((1.0 - u) * v);
-                let xu = (q1 - q0) * (1.0 - v) + (q2 - q3) * v;
-                let xv = (q3 - q0) * (1.0 - u) + (q2 - q1) * u;
-                let cell_area = xu.cross(xv).length() * du * du;
-                let Some(at) = cam.project(x) else {
+                let (u, v) = (i as f64 * du, j as f64 * du);
+                let Some(at) = cam.project(at_uv(u + 0.5 * du, v + 0.5 * du)) else {
                     continue;
                 };
                 if !visible_beside(scene, faces, &own, corner.vertex, at) {
                     continue;
                 }
-                let cover = cam.area_scale(x) * cell_area * normal.dot(cam.view_direction(x));
-                let side = (xu.length().max(xv.length()) * du * px).max(1e-3);
+                let cell = [(u, v), (u + du, v), (u + du, v + du), (u, v + du)]
+                    .map(|(a, b)| screen(at_uv(a, b)));
+                let [Some(c0), Some(c1), Some(c2), Some(c3)] = cell else {
+                    continue;
+                };
                 out.begin_step();
-                splat_square(&mut out, cam, at, side, |pixel, frac| {
-                    (pixel, [0.0; 3], [0.0; 3], 0.0, cover * frac)
-                });
+                for tri in [[c0, c1, c2], [c0, c2, c3]] {
+                    let area = triangle_area(tri);
+                    spread_triangle(tri, [at.0, at.1], cam, |pixel, frac| {
+                        out.add(pixel, [0.0; 3], [0.0; 3], 0.0, area * frac);
+                    });
+                }
             }
         }
     }
     out.splats
 }
 
-/// Spread a square of side `side` pixels centred at `at` over the pixels
-/// by exact area: `make(pixel, fraction)` gives the splat's parts.
-fn splat_square(
-    out: &mut EdgeSplats,
+/// |signed area| of a screen triangle.
+fn triangle_area(t: [[f64; 2]; 3]) -> f64 {
+    0.5 * ((t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[2][0] - t[0][0]) * (t[1][1] - t[0][1]))
+        .abs()
+}
+
+/// Spread a screen triangle over the pixels by exact area (each pixel
+/// clipped by its three edges): `add(pixel, fraction of the triangle)`.
+/// A triangle without area goes whole to the pixel of `centre`.
+fn spread_triangle(
+    tri: [[f64; 2]; 3],
+    centre: [f64; 2],
     cam: &Camera,
-    at: (f64, f64, f64),
-    side: f64,
-    make: impl Fn(u32, f64) -> (u32, [f64; 3], [f64; 3], f64, f64),
+    mut add: impl FnMut(u32, f64),
 ) {
-    let (x0, x1) = (at.0 - 0.5 * side, at.0 + 0.5 * side);
-    let (y0, y1) = (at.1 - 0.5 * side, at.1 + 0.5 * side);
     let (w, h) = (cam.width as i64, cam.height as i64);
-    let area = side * side;
-    for py in (y0.floor() as i64).max(0)..=(y1.floor() as i64).min(h - 1) {
-        let dy = (y1.min((py + 1) as f64) - y0.max(py as f64)).max(0.0);
-        for px in (x0.floor() as i64).max(0)..=(x1.floor() as i64).min(w - 1) {
-            let dx = (x1.min((px + 1) as f64) - x0.max(px as f64)).max(0.0);
-            let frac = dx * dy / area;
-            if frac > 0.0 {
-                let (pixel, rgb, diffuse, cover, cut) = make((py * w + px) as u32, frac);
-                out.add(pixel, rgb, diffuse, cover, cut);
+    let total = triangle_area(tri);
+    if total <= 1e-12 {
+        let (x, y) = (centre[0].floor() as i64, centre[1].floor() as i64);
+        if (0..w).contains(&x) && (0..h).contains(&y) {
+            add((y * w + x) as u32, 1.0);
+        }
+        return;
+    }
+    // Counter-clockwise, so that each edge's inside is on its left.
+    let [a, b, c] = tri;
+    let cross = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+    let [a, b, c] = if cross > 0.0 { [a, b, c] } else { [a, c, b] };
+    let lo = |k: usize| a[k].min(b[k]).min(c[k]).floor() as i64;
+    let hi = |k: usize| a[k].max(b[k]).max(c[k]).floor() as i64;
+    let mut next = Polygon::unit_square();
+    for py in lo(1).max(0)..=hi(1).min(h - 1) {
+        for px in lo(0).max(0)..=hi(0).min(w - 1) {
+            let local = |p: [f64; 2]| [p[0] - px as f64, p[1] - py as f64];
+            let (la, lb, lc) = (local(a), local(b), local(c));
+            let mut piece = Polygon::unit_square();
+            let mut inside = true;
+            for (p, q) in [(la, lb), (lb, lc), (lc, la)] {
+                if !piece.clip_into(HalfPlane::left_of(p, q), &mut next) {
+                    inside = false;
+                    break;
+                }
+                std::mem::swap(&mut piece, &mut next);
+            }
+            let part = if inside { area(piece.corners()) } else { 0.0 };
+            if part > 0.0 {
+                add((py * w + px) as u32, part / total);
             }
         }
     }
@@ -549,6 +587,28 @@ pub fn integrate_over_normals(
             pieces.push(p);
             split.push(false);
         }
+    }
+    // A piece is splatted as if its flux were spread evenly over it, which
+    // misplaces it by up to about its size: split the pieces whose share of
+    // the flux times their size on screen exceeds SPLAT_TOLERANCE pixels.
+    let misplaced = |p: &Piece| {
+        let f = if total_flux > 0.0 {
+            (flux(&p.sums) / total_flux).abs()
+        } else {
+            0.0
+        };
+        f * px * widest_chord(&p.tri)
+    };
+    let mut k = 0;
+    while k < pieces.len() && pieces.len() + 3 <= MAX_PIECES {
+        if !split[k] && misplaced(&pieces[k]) > SPLAT_TOLERANCE {
+            split[k] = true;
+            for tri in children(&pieces[k].tri) {
+                pieces.push(make(tri));
+                split.push(false);
+            }
+        }
+        k += 1;
     }
     pieces
         .iter()

@@ -950,6 +950,24 @@ fn draw_edge(
     out.splats
 }
 
+/// How far the edge pass cuts each fillet back at its ends, and the corner
+/// patches: [`trims`], except where a patch joins a fillet, which then ends
+/// where the patch begins.
+pub fn trims_and_corners(
+    edges: &[WorldEdge],
+    extent: f64,
+) -> (Vec<[f64; 2]>, Vec<super::corner::Corner>) {
+    let ends = ends_by_vertex(edges, extent);
+    let mut trims = trims_at(edges, &ends);
+    let corners = super::corner::find_corners(edges, &ends);
+    for c in &corners {
+        for &(i, end, foot) in &c.trims {
+            trims[i][end] = foot;
+        }
+    }
+    (trims, corners)
+}
+
 /// Render the edge layer.
 pub fn render_edges(
     scene: &Scene,
@@ -959,15 +977,7 @@ pub fn render_edges(
     progress: &indicatif::ProgressBar,
 ) -> EdgeBuffers {
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let ends = ends_by_vertex(&scene.edges, scene.extent);
-    let mut trims = trims_at(&scene.edges, &ends);
-    // Corner patches, and their fillets cut back to where they join them.
-    let corners = super::corner::find_corners(&scene.edges, &ends);
-    for c in &corners {
-        for &(i, end, foot) in &c.trims {
-            trims[i][end] = foot;
-        }
-    }
+    let (trims, corners) = trims_and_corners(&scene.edges, scene.extent);
     progress.set_length(scene.edges.len() as u64);
     let per_edge: Vec<Vec<Splat>> = scene
         .edges
