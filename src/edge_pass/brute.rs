@@ -3,9 +3,11 @@
 //! specular part) at its own position, and its radiance × projected area
 //! spread over the pixels its short stretch along the edge crosses (in
 //! proportion to length, so the result does not alias with the element
-//! size along the edge). No visibility, shadows or corner
-//! trims, so it is the truth only for what a test frames: fillets of a
-//! convex part away from its corners.
+//! size along the edge). No visibility or shadows, so it is the truth
+//! only for what a test frames: a convex part in full view.
+//! [`specular_image`] does not trim the fillets at vertices, so it is the
+//! truth away from corners; [`specular_image_with_corners`] cuts them back
+//! as the edge pass does and adds the corner patches' spheres.
 
 use crate::render::scene::{Scene, WorldEdge};
 use crate::shade::principled::Model;
