@@ -370,13 +370,15 @@ fn nothing_in_view_is_a_warning() {
 }
 
 /// Render an annotated file at w × h, and its brute-force edge layer with
-/// `along` × `across` elements per pixel; with the pixels away from corners.
+/// `along` × `across` elements per pixel: with the corner patches and every
+/// pixel, or without them and the pixels away from corners.
 fn render_with_brute_force(
     file: &std::path::Path,
     w: usize,
     h: usize,
     along: f64,
     across: f64,
+    corners: bool,
 ) -> (edgeflux::render::Frame, Vec<f64>, Vec<bool>) {
     use edgeflux::render::scene::build;
     use edgeflux::shade::principled::Model;
@@ -392,9 +394,18 @@ fn render_with_brute_force(
         .unwrap()
         .expect("an annotated file");
     let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
-    let truth =
-        edgeflux::edge_pass::brute::specular_image(&scene, Model::Principled, along, across);
-    let keep = edgeflux::edge_pass::brute::away_from_corners(&scene);
+    use edgeflux::edge_pass::brute;
+    let (truth, keep) = if corners {
+        (
+            brute::specular_image_with_corners(&scene, Model::Principled, along, across),
+            vec![true; w * h],
+        )
+    } else {
+        (
+            brute::specular_image(&scene, Model::Principled, along, across),
+            brute::away_from_corners(&scene),
+        )
+    };
     (frame, truth, keep)
 }
 
@@ -404,97 +415,53 @@ fn render_with_brute_force(
 /// every fillet point facing the viewer is visible and unshadowed. Pixels
 /// near projected corners are left out (the pass trims fillets there, the
 /// brute force does not). Tolerances: total flux 0.1% and per-pixel
-/// relative RMSE 1%; measured 2e-5 and 0.3–0.45%. The brute force's own
-/// discretisation (40 elements per pixel along the edge, each spread by
-/// exact length, and 100 per pixel across) changes neither figure when
-/// refined.
+/// relative RMSE 1%; measured 2e-5 and 0.3–0.45%. Then again with the
+/// corner patches on every pixel, the brute force cutting the fillets back
+/// as the edge pass does and sampling each patch's sphere
+/// ([`edgeflux::edge_pass::brute::specular_image_with_corners`]): measured
+/// 3e-5 and 0.53% (cube), 1e-5 and 0.42% (sub-pixel box); the cube's rest
+/// is its brightest corner glints, about 1% off in a few pixels, where the
+/// pieces' flux is spread evenly over each piece's projection. The brute
+/// force's own discretisation of the fillets (40 elements per pixel along
+/// the edge, each spread by exact length, and 100 per pixel across)
+/// changes neither figure when refined.
 #[test]
 fn edge_layer_matches_a_brute_force_surface_integral() {
-    for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
-        let file = fixture(&format!("comparison/{name}.glb"));
-        let (frame, truth, keep) = render_with_brute_force(&file, w, h, 40.0, 100.0);
-        let ours: Vec<f64> = frame
-            .edge
-            .radiance
-            .iter()
-            .map(|p| (p[0] + p[1] + p[2]) as f64)
-            .collect();
-        let peak = truth.iter().cloned().fold(0.0, f64::max);
-        let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
-        for i in 0..w * h {
-            if !keep[i] {
-                continue;
+    for corners in [false, true] {
+        for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
+            let file = fixture(&format!("comparison/{name}.glb"));
+            let (frame, truth, keep) = render_with_brute_force(&file, w, h, 40.0, 100.0, corners);
+            let ours: Vec<f64> = frame
+                .edge
+                .radiance
+                .iter()
+                .map(|p| (p[0] + p[1] + p[2]) as f64)
+                .collect();
+            let peak = truth.iter().cloned().fold(0.0, f64::max);
+            let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
+            for i in 0..w * h {
+                if !keep[i] {
+                    continue;
+                }
+                so += ours[i];
+                st += truth[i];
+                if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
+                    se += (ours[i] - truth[i]).powi(2);
+                    n += 1;
+                }
             }
-            so += ours[i];
-            st += truth[i];
-            if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
-                se += (ours[i] - truth[i]).powi(2);
-                n += 1;
-            }
+            let flux = so / st - 1.0;
+            let mean = st / n as f64;
+            let rmse = (se / n as f64).sqrt() / mean;
+            let what = if corners {
+                "with corners"
+            } else {
+                "away from corners"
+            };
+            eprintln!("{name} {what}: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
+            assert!(flux.abs() < 0.001, "{name} {what}: flux {flux}");
+            assert!(rmse < 0.01, "{name} {what}: relative RMSE {rmse}");
         }
-        let flux = so / st - 1.0;
-        let mean = st / n as f64;
-        let rmse = (se / n as f64).sqrt() / mean;
-        eprintln!("{name}: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
-        assert!(flux.abs() < 0.001, "{name}: flux {flux}");
-        assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
-    }
-}
-
-/// The edge layer with its corner patches against the brute-force integral
-/// over the trimmed fillets and the patches' spheres
-/// ([`edgeflux::edge_pass::brute::specular_image_with_corners`]) on every
-/// pixel, corners included, of the convex boxes of the test above.
-/// Tolerances as there: total flux 0.1% and per-pixel relative RMSE 1%;
-/// measured 3e-5 and 0.53% (cube), 1e-5 and 0.42% (sub-pixel box). The
-/// cube's figure is 0.24% away from its corners: the rest is the
-/// brightest corner glints, about 1% off in a few pixels, where the
-/// pieces' flux is spread evenly over each piece's projection.
-#[test]
-fn corner_patches_match_a_brute_force_surface_integral() {
-    use edgeflux::render::scene::build;
-    use edgeflux::shade::principled::Model;
-    for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
-        let file = fixture(&format!("comparison/{name}.glb"));
-        let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
-        let options = RenderOptions {
-            width: w,
-            height: h,
-            quiet: true,
-            ..Default::default()
-        };
-        let frame = render(&loaded, &options).unwrap();
-        let stored = edgeflux::stored::read_stored(&loaded.document)
-            .unwrap()
-            .expect("an annotated file");
-        let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
-        let truth = edgeflux::edge_pass::brute::specular_image_with_corners(
-            &scene,
-            Model::Principled,
-            40.0,
-            100.0,
-        );
-        let ours: Vec<f64> = frame
-            .edge
-            .radiance
-            .iter()
-            .map(|p| (p[0] + p[1] + p[2]) as f64)
-            .collect();
-        let peak = truth.iter().cloned().fold(0.0, f64::max);
-        let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
-        for i in 0..w * h {
-            so += ours[i];
-            st += truth[i];
-            if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
-                se += (ours[i] - truth[i]).powi(2);
-                n += 1;
-            }
-        }
-        let flux = so / st - 1.0;
-        let rmse = (se / n as f64).sqrt() / (st / n as f64);
-        eprintln!("{name} with corners: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
-        assert!(flux.abs() < 0.001, "{name}: flux {flux}");
-        assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
     }
 }
 
@@ -556,7 +523,7 @@ fn radius_and_angle_sweep_against_brute_force() {
                 &Default::default(),
             )
             .unwrap();
-            let (frame, truth, keep) = render_with_brute_force(&annotated, w, h, 20.0, 60.0);
+            let (frame, truth, keep) = render_with_brute_force(&annotated, w, h, 20.0, 60.0, false);
             let grey = |i: usize| {
                 let p = frame.edge.radiance[i];
                 (p[0] + p[1] + p[2]) as f64

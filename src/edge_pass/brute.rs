@@ -36,7 +36,7 @@ pub fn specular_image_with_corners(
     let (trims, corners) = super::splat::trims_and_corners(&scene.edges, scene.extent);
     let mut img = fillets_image(scene, model, along, across, &trims);
     let cam = &scene.camera;
-    let (w, h) = (cam.width, cam.height);
+    let w = cam.width;
     for c in &corners {
         let material = scene.materials[c.material as usize];
         let r_px = c.radius * cam.area_scale(c.centre).sqrt();
@@ -69,28 +69,11 @@ pub fn specular_image_with_corners(
                     let n = p / len;
                     let d_omega = cell * flat_normal.dot(p) / (len * len * len);
                     let x = c.centre + c.radius * n;
-                    let Some((sx, sy, _)) = cam.project(x) else {
+                    let Some(((sx, sy), nv, radiance)) =
+                        shade_element(scene, &material, model, x, n)
+                    else {
                         continue;
                     };
-                    if sx < 0.0 || sy < 0.0 || sx >= w as f64 || sy >= h as f64 {
-                        continue;
-                    }
-                    let view = cam.view_direction(x);
-                    let nv = n.dot(view);
-                    if nv <= 0.0 {
-                        continue;
-                    }
-                    let setup = material.setup(model, nv);
-                    let mut radiance = 0.0;
-                    for light in &scene.lights {
-                        let Some(inc) = light.incident(x) else {
-                            continue;
-                        };
-                        let l = inc.to_light;
-                        let hv = (l + view).normalize();
-                        let (_, s) = setup.eval_cos_split(n.dot(l), nv, n.dot(hv), hv.dot(l));
-                        radiance += (0..3).map(|k| s[k] * inc.irradiance[k]).sum::<f64>();
-                    }
                     let area = cam.area_scale(x) * c.radius * c.radius * nv * d_omega;
                     img[sy as usize * w + sx as usize] += radiance * area;
                 }
@@ -150,28 +133,10 @@ fn fillets_image(
                 // The shading normal: the same fraction of the turn from the
                 // faces' shading normals at t (equal to g between flat faces).
                 let n = shading_sweep(e, t, (phi - phi0) / (phi1 - phi0)).unwrap_or(g);
-                let Some((sx, sy, _)) = cam.project(x) else {
+                let Some(((sx, sy), _, radiance)) = shade_element(scene, &material, model, x, n)
+                else {
                     continue;
                 };
-                if sx < 0.0 || sy < 0.0 || sx >= w as f64 || sy >= h as f64 {
-                    continue;
-                }
-                let v = cam.view_direction(x);
-                let nv = n.dot(v);
-                if nv <= 0.0 {
-                    continue;
-                }
-                let setup = material.setup(model, nv);
-                let mut radiance = 0.0;
-                for light in &scene.lights {
-                    let Some(inc) = light.incident(x) else {
-                        continue;
-                    };
-                    let l = inc.to_light;
-                    let hv = (l + v).normalize();
-                    let (_, s) = setup.eval_cos_split(n.dot(l), nv, n.dot(hv), hv.dot(l));
-                    radiance += (0..3).map(|c| s[c] * inc.irradiance[c]).sum::<f64>();
-                }
                 // Projected area |J a × J b| of the element's two sides.
                 let c = cam.to_camera(x);
                 let ja = cam.project_vector(c, axis * dt);
@@ -198,6 +163,41 @@ fn fillets_image(
         }
     }
     img
+}
+
+/// A surface element at `x` with shading normal `n`, shaded for the brute
+/// force: its screen position, N·V and its grey (R + G + B) specular
+/// radiance towards the viewer under every light; `None` off screen or
+/// facing away.
+fn shade_element(
+    scene: &Scene,
+    material: &crate::shade::principled::Material,
+    model: Model,
+    x: DVec3,
+    n: DVec3,
+) -> Option<((f64, f64), f64, f64)> {
+    let cam = &scene.camera;
+    let (sx, sy, _) = cam.project(x)?;
+    if sx < 0.0 || sy < 0.0 || sx >= cam.width as f64 || sy >= cam.height as f64 {
+        return None;
+    }
+    let v = cam.view_direction(x);
+    let nv = n.dot(v);
+    if nv <= 0.0 {
+        return None;
+    }
+    let setup = material.setup(model, nv);
+    let mut radiance = 0.0;
+    for light in &scene.lights {
+        let Some(inc) = light.incident(x) else {
+            continue;
+        };
+        let l = inc.to_light;
+        let hv = (l + v).normalize();
+        let (_, s) = setup.eval_cos_split(n.dot(l), nv, n.dot(hv), hv.dot(l));
+        radiance += (0..3).map(|c| s[c] * inc.irradiance[c]).sum::<f64>();
+    }
+    Some(((sx, sy), nv, radiance))
 }
 
 /// The fillet's shading normal at edge position `t` and a fraction `u` of
