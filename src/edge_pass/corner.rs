@@ -254,8 +254,6 @@ pub(super) fn draw_corner(
     let own = corner.own();
     let eps = 1e-6 * scene.extent;
 
-    // Lights, each tested for shadow once, from the patch point whose normal
-    // is nearest its half vector.
     // N lies in the spherical triangle when it is on the inner side of
     // each great circle through two of its corners.
     let orientation = n1.dot(n2.cross(n3)).signum();
@@ -265,6 +263,9 @@ pub(super) fn draw_corner(
             .all(|&(a, b)| orientation * n.dot(a.cross(b)) >= 0.0)
             && n.dot(n1 + n2 + n3) > 0.0
     };
+    // Lights, each tested for shadow once, from the patch point whose
+    // normal is its half vector, or else the nearest of the triangle's
+    // corners, edge midpoints and centre.
     let view_c = cam.view_direction(centre);
     let lit: Vec<_> = scene
         .lights
@@ -276,22 +277,22 @@ pub(super) fn draw_corner(
             let Some(h) = (inc.to_light + view_c).try_normalize() else {
                 return false;
             };
-            let candidates = [
-                n1,
-                n2,
-                n3,
-                (n1 + n2).normalize(),
-                (n2 + n3).normalize(),
-                (n3 + n1).normalize(),
-                (n1 + n2 + n3).normalize(),
-            ];
-            let mut best = candidates
+            let best = if inside(h) {
+                h
+            } else {
+                [
+                    n1,
+                    n2,
+                    n3,
+                    (n1 + n2).normalize(),
+                    (n2 + n3).normalize(),
+                    (n3 + n1).normalize(),
+                    (n1 + n2 + n3).normalize(),
+                ]
                 .into_iter()
                 .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
-                .unwrap_or(n1);
-            if inside(h) {
-                best = h;
-            }
+                .unwrap_or(n1)
+            };
             // The patch lies inside the sharp corner: start where the ray
             // leaves it, through the first of the faces' planes it crosses
             // (the corner being convex, it meets none of them again).

@@ -196,7 +196,7 @@ impl EdgeSplats {
 }
 
 /// The pixel holding screen point `p`, if it is on screen.
-pub(super) fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
+fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
     let (x, y) = (p.0.floor(), p.1.floor());
     (x >= 0.0 && y >= 0.0 && x < width as f64 && y < height as f64)
         .then(|| (y as usize * width + x as usize) as u32)
