@@ -86,16 +86,16 @@ impl Corner {
 
 /// The corner patches of `edges` (with their ends by vertex,
 /// [`super::splat::ends_by_vertex`]), in vertex order.
-pub fn find_corners(edges: &[WorldEdge], (ends, _): &EndsByVertex) -> Vec<Corner> {
+pub fn find_corners(edges: &[WorldEdge], (ends, run_of): &EndsByVertex) -> Vec<Corner> {
     let mut out = Vec::new();
     let mut start = 0;
     while start < ends.len() {
-        let mut stop = start + 1;
-        while stop < ends.len() && ends[stop].0 == ends[start].0 {
-            stop += 1;
-        }
-        if stop - start == 3 {
-            let at: Vec<(usize, usize)> = ends[start..stop]
+        // The run of the vertex whose ends begin here.
+        let (_, i, end) = ends[start];
+        let (lo, hi) = run_of[2 * i as usize + end as usize];
+        let run = &ends[lo as usize..hi as usize];
+        if run.len() == 3 {
+            let at: Vec<(usize, usize)> = run
                 .iter()
                 .map(|&(_, i, end)| (i as usize, end as usize))
                 .collect();
@@ -103,7 +103,7 @@ pub fn find_corners(edges: &[WorldEdge], (ends, _): &EndsByVertex) -> Vec<Corner
                 out.push(c);
             }
         }
-        start = stop;
+        start = (hi as usize).max(start + 1);
     }
     out
 }
