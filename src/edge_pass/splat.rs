@@ -993,59 +993,60 @@ pub fn render_edges(
         .par_iter()
         .map(|c| super::corner::draw_corner(scene, bvh, faces, prepared, c))
         .collect();
-    // Accumulate in edge order: the same sums whatever the thread count.
-    let mut radiance = vec![[0.0f64; 3]; w * h];
-    let mut diffuse = vec![[0.0f64; 3]; w * h];
-    let mut coverage = vec![0.0f64; w * h];
-    let mut cut = vec![0.0f64; w * h];
-    let mut best = vec![(0.0f32, 0u32); w * h];
+    // Accumulate in edge order, then the corners in vertex order: the same
+    // sums whatever the thread count. Splats touch few pixels (a 1M-triangle
+    // frame: about one per edge drawn), so they are sorted by pixel, stably,
+    // and each pixel's run summed in f64 in that order, rather than kept in
+    // full-frame f64 buffers that would mostly add zeros.
+    let mut tagged: Vec<(u32, &Splat)> = Vec::new();
     let mut drawn = 0;
-    let mut own: Vec<(u32, f32)> = Vec::new();
-    let mut accumulate = |s: &Splat| {
-        let p = s.pixel as usize;
-        for c in 0..3 {
-            radiance[p][c] += s.rgb[c] as f64;
-            diffuse[p][c] += s.diffuse[c] as f64;
-        }
-        coverage[p] += s.area as f64;
-        cut[p] += s.cut as f64;
-    };
-    for (e, splats) in scene.edges.iter().zip(&per_edge) {
-        if !splats.is_empty() {
-            drawn += 1;
-        }
-        own.clear();
-        for s in splats {
-            accumulate(s);
-            own.push((s.pixel, s.area));
-        }
-        // This edge's coverage per pixel (in splat order within a pixel, so
-        // the sums are the same whatever the sort does with ties).
-        own.sort_by_key(|&(p, _)| p);
-        let mut i = 0;
-        while i < own.len() {
-            let p = own[i].0;
-            let mut a = 0.0f32;
-            while i < own.len() && own[i].0 == p {
-                a += own[i].1;
-                i += 1;
-            }
-            if a > best[p as usize].0 {
-                best[p as usize] = (a, e.id);
-            }
-        }
+    for (k, splats) in per_edge.iter().enumerate() {
+        drawn += usize::from(!splats.is_empty());
+        tagged.extend(splats.iter().map(|s| (k as u32, s)));
     }
-    // Then the corner patches, in vertex order; they claim no edge id.
-    per_corner.iter().flatten().for_each(&mut accumulate);
-    EdgeBuffers {
+    // Corner splats claim no edge id: tagged past the last edge.
+    let corner_tag = u32::MAX;
+    tagged.extend(per_corner.iter().flatten().map(|s| (corner_tag, s)));
+    tagged.par_sort_by_key(|&(_, s)| s.pixel);
+    let mut out = EdgeBuffers {
         corners: per_corner.iter().filter(|s| !s.is_empty()).count(),
-        radiance: radiance.iter().map(|p| p.map(|v| v as f32)).collect(),
-        diffuse: diffuse.iter().map(|p| p.map(|v| v as f32)).collect(),
-        coverage: coverage.iter().map(|&a| a.min(1.0) as f32).collect(),
-        cut: cut.iter().map(|&a| a.min(1.0) as f32).collect(),
-        edge_id: best.iter().map(|&(_, id)| id).collect(),
+        radiance: vec![[0.0; 3]; w * h],
+        diffuse: vec![[0.0; 3]; w * h],
+        coverage: vec![0.0; w * h],
+        cut: vec![0.0; w * h],
+        edge_id: vec![0; w * h],
         drawn,
+    };
+    for run in tagged.chunk_by(|a, b| a.1.pixel == b.1.pixel) {
+        let p = run[0].1.pixel as usize;
+        let (mut rgb, mut diff, mut area, mut cut) = ([0.0f64; 3], [0.0f64; 3], 0.0f64, 0.0f64);
+        for (_, s) in run {
+            for c in 0..3 {
+                rgb[c] += s.rgb[c] as f64;
+                diff[c] += s.diffuse[c] as f64;
+            }
+            area += s.area as f64;
+            cut += s.cut as f64;
+        }
+        // The edge covering most of the pixel: each edge's splats here
+        // summed, the first edge kept on a tie.
+        let mut best = (0.0f32, 0u32);
+        for edge_run in run.chunk_by(|a, b| a.0 == b.0) {
+            if edge_run[0].0 == corner_tag {
+                continue;
+            }
+            let a: f32 = edge_run.iter().map(|(_, s)| s.area).sum();
+            if a > best.0 {
+                best = (a, scene.edges[edge_run[0].0 as usize].id);
+            }
+        }
+        out.radiance[p] = rgb.map(|v| v as f32);
+        out.diffuse[p] = diff.map(|v| v as f32);
+        out.coverage[p] = area.min(1.0) as f32;
+        out.cut[p] = cut.min(1.0) as f32;
+        out.edge_id[p] = best.1;
     }
+    out
 }
 
 #[cfg(test)]
