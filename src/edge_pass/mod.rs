@@ -1,6 +1,9 @@
-//! The edge pass: fillet highlights as a luminous wireframe (work in
-//! progress: the φ-integral of a fillet's specular lobe, for GGX by
-//! quadrature and for the paper's cos^k lobe in closed form, so far).
+//! The edge pass: fillet highlights as a luminous wireframe. The φ-integral
+//! of a fillet's response (`response`, with the paper's cos^k lobe in
+//! closed form in `blinn` and the reference lobe integral in `integral`),
+//! drawn per slice and pixel (`splat`), the rolling-ball corner patches
+//! (`corner`), and the brute-force surface integral the tests hold them to
+//! (`brute`).
 
 pub mod blinn;
 pub mod brute;
@@ -8,3 +11,4 @@ pub mod corner;
 pub mod integral;
 pub mod response;
 pub mod splat;
+pub mod trig;

@@ -25,6 +25,7 @@ use glam::DVec3;
 
 use super::blinn::cos_power_integral;
 use super::integral::{visible_range, Sweep};
+use super::trig::sin_cos;
 use crate::shade::ggx;
 use crate::shade::principled::{view_kinks, Model, Prepared};
 
@@ -299,7 +300,8 @@ pub fn slice_responses_along(
 
     let specular_closed_form = matches!(model, Model::Blinn { .. });
     let integrand = |phi: f64| -> ([f64; 3], [f64; 3]) {
-        let n = phi.cos() * u + phi.sin() * w;
+        let (sin, cos) = sin_cos(phi);
+        let n = cos * u + sin * w;
         let (l, v) = directions(phi, n);
         let (nl, nv) = (n.dot(l), n.dot(v));
         if nl <= 0.0 || nv <= 0.0 {

@@ -472,7 +472,10 @@ fn draw_edge(
     }
     let (phi0, phi1) = (e.phi[0], e.phi[1]);
     let half = 0.5 * (phi1 - phi0);
-    let normal = |phi: f64| phi.cos() * e.u + phi.sin() * e.w;
+    let normal = |phi: f64| {
+        let (sin, cos) = super::trig::sin_cos(phi);
+        cos * e.u + sin * e.w
+    };
     let bis = normal(phi0 + half);
     let sign = if e.concave { -1.0 } else { 1.0 };
     let centre_offset = -sign * bis * (e.radius / half.cos().max(1e-6));

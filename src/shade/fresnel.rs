@@ -17,11 +17,13 @@ pub fn dielectric(cos_i: f64, eta: f64) -> f64 {
         return 1.0;
     }
     // Walter et al. 2007, eq. 22: with g = √(η² − 1 + c²),
-    // F = ½ ((g − c)/(g + c))² (1 + ((c(g + c) − 1)/(c(g − c) + 1))²).
+    // F = ½ ((g − c)/(g + c))² (1 + ((c(g + c) − 1)/(c(g − c) + 1))²),
+    // over one common denominator: with p = c(g − c) + 1, q = c(g + c) − 1,
+    // F = ½ (g − c)² (p² + q²) / ((g + c)² p²).
     let g = g2.sqrt();
-    let a = (g - c) / (g + c);
-    let b = (c * (g + c) - 1.0) / (c * (g - c) + 1.0);
-    0.5 * a * a * (1.0 + b * b)
+    let (minus, plus) = (g - c, g + c);
+    let (p, q) = (c * minus + 1.0, c * plus - 1.0);
+    0.5 * minus * minus * (p * p + q * q) / (plus * plus * p * p)
 }
 
 /// F0 of a dielectric of index `eta` at normal incidence: ((η − 1)/(η + 1))².

@@ -36,6 +36,21 @@ pub fn g2(cos_i: f64, cos_o: f64, alpha: f64) -> f64 {
     1.0 / (1.0 + lambda(cos_i, alpha) + lambda(cos_o, alpha))
 }
 
+/// The single-scattering lobe with F = 1 times cos θi, D G2 / (4 cos θo),
+/// from the cosines N·L = `nl` > 0, N·V = `nv` > 0 and N·H = `nh`, with one
+/// division: Λ(c) = (√(c² + α²(1 − c²))/c − 1)/2 makes
+/// G2 = 2 nl nv / (nv √(nl² (1 − α²) + α²) + nl √(nv² (1 − α²) + α²)),
+/// and with D = α² / (π d²), d = nh² (α² − 1) + 1,
+/// D G2 / (4 nv) = α² nl / (2π d² (nv √(…nl…) + nl √(…nv…))).
+/// Equal to `distribution(nh, α) * g2(nl, nv, α) / (4 nv)` to rounding.
+pub fn lobe_cos(nl: f64, nv: f64, nh: f64, alpha: f64) -> f64 {
+    let a2 = alpha * alpha;
+    let d = nh * nh * (a2 - 1.0) + 1.0;
+    let root_l = (nl * nl * (1.0 - a2) + a2).sqrt();
+    let root_v = (nv * nv * (1.0 - a2) + a2).sqrt();
+    a2 * nl / (2.0 * PI * d * d * (nv * root_l + nl * root_v))
+}
+
 /// Single-scattering GGX reflection with F = 1, for unit directions `i`
 /// (to the light) and `o` (to the viewer) in the local frame (normal +z).
 /// Zero below the surface. Symmetric in i and o.
@@ -267,6 +282,28 @@ pub fn multiscatter_factor(mu_o: f64, alpha: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-division lobe is D G2 / (4 N·V) to rounding, over
+    /// roughness and every cosine from grazing to normal.
+    #[test]
+    fn lobe_cos_is_d_g2_over_four_nv() {
+        let mut worst = 0.0f64;
+        for alpha in [1e-3, 0.0025, 0.02, 0.09, 0.25, 0.5, 1.0] {
+            for i in 1..=40 {
+                let nl = i as f64 / 40.0;
+                for j in 1..=40 {
+                    let nv = (j as f64 / 40.0).powi(2);
+                    for k in 0..=20 {
+                        let nh = k as f64 / 20.0;
+                        let old = distribution(nh, alpha) * g2(nl, nv, alpha) / (4.0 * nv);
+                        let new = lobe_cos(nl, nv, nh, alpha);
+                        worst = worst.max(((new - old) / old).abs());
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-13, "worst relative difference {worst:e}");
+    }
 
     use super::spherical_direction as dir;
 

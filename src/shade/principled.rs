@@ -18,7 +18,7 @@
 //!
 //! Below α² = 1e-7 the lobe is a mirror, which a point light cannot light.
 
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_1_PI, PI};
 use std::sync::OnceLock;
 
 use super::{fresnel, ggx};
@@ -256,7 +256,7 @@ impl Prepared {
             dielectric_ms,
             diffuse: self
                 .base
-                .map(|c| (1.0 - metallic) * c * diffuse_weight / PI),
+                .map(|c| (1.0 - metallic) * c * diffuse_weight * FRAC_1_PI),
         }
     }
 
@@ -290,7 +290,7 @@ impl ViewSetup {
                 if self.alpha * self.alpha <= 1e-7 {
                     return (diffuse, [0.0; 3]);
                 }
-                ggx::distribution(nh, self.alpha) * ggx::g2(nl, nv, self.alpha) / (4.0 * nv)
+                ggx::lobe_cos(nl, nv, nh, self.alpha)
             }
             Model::Blinn { exponent } => {
                 (exponent + 2.0) / (2.0 * PI) * nh.max(0.0).powf(exponent) / (4.0 * nv)
