@@ -832,200 +832,199 @@ pub fn render_faces(
     let n0 = sampling.base.max(1);
     let n1 = sampling.refine.max(n0);
     let projection = cam.projection;
-    let tiles: Vec<TileResult> = (0..tiles_x * tiles_y)
-        .into_par_iter()
-        .map(|t| {
-            let (tx, ty) = (t % tiles_x, t / tiles_x);
-            let (x0, y0) = (tx * TILE, ty * TILE);
-            let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
-            let bin = &bins[t];
-            let mut r = TileResult {
-                x0,
-                w,
-                h,
-                radiance: vec![[0.0; 3]; w * h],
-                coverage: vec![0.0; w * h],
-                depth: vec![f32::INFINITY; w * h],
-                normal: vec![[0.0; 3]; w * h],
-                face_id: vec![0; w * h],
-                sample_tri: vec![u32::MAX; w * h * n0 * n0],
-                sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
-                refined: 0,
-            };
-            if bin.is_empty() {
-                // No triangle reaches the tile: every pixel stays empty.
-                progress.inc(1);
-                return r;
-            }
-            let raster = raster_tile(&screen, bin, x0, y0, w, h, n0);
-            for py in y0..y0 + h {
-                for px in x0..x0 + w {
-                    let local = (py - y0) * w + (px - x0);
-                    let (base, missed) = (raster.pixel(local), raster.missed[local]);
-                    let bin = &raster.candidates[local];
-                    for (k, &(id, key)) in base.iter().enumerate() {
-                        r.sample_tri[local * n0 * n0 + k] = id;
-                        if id != u32::MAX {
-                            r.sample_depth[local * n0 * n0 + k] =
-                                depth_of_key(projection, key) as f32;
-                        }
-                    }
-                    let mixed = missed || base.iter().any(|s| s.0 != base[0].0);
-                    if !mixed && base[0].0 == u32::MAX {
-                        continue;
-                    }
-                    let shade_set = |samples: &[(u32, f64)], n: usize, known: KnownLights| {
-                        samples
-                            .iter()
-                            .enumerate()
-                            .map(|(k, &(id, key))| {
-                                (id != u32::MAX).then(|| {
-                                    let (x, y) = sample_position(px, py, k, n);
-                                    (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
-                                })
-                            })
-                            .collect::<Vec<_>>()
-                    };
-                    let mut shaded = shade_set(base, n0, KnownLights::NONE);
-                    let mut n = n0;
-                    let agreed = KnownLights::agreed(&shaded);
-                    let shadow_mixed = agreed.known != u64::MAX;
-                    let steep_pixel = steep(&shaded);
-                    if (mixed || shadow_mixed || steep_pixel) && n1 > n0 {
-                        // Exact coverage where it can be solved: each
-                        // triangle's visible area of the pixel in closed
-                        // form, times its mean shading over the samples
-                        // that see it (the fine ones at a shadow boundary).
-                        if let Some(parts) = exact_pixel(
-                            scene,
-                            bvh,
-                            prepared,
-                            &screen,
-                            bin,
-                            px,
-                            py,
-                            if shadow_mixed || steep_pixel {
-                                None
-                            } else {
-                                Some(&shaded)
-                            },
-                            n1,
-                            agreed,
-                        ) {
-                            r.refined += 1;
-                            r.radiance[local] = parts.radiance;
-                            r.coverage[local] = parts.coverage;
-                            r.depth[local] = parts.depth;
-                            r.normal[local] = parts.normal;
-                            r.face_id[local] = parts.face_id;
-                            continue;
-                        }
-                    }
-                    if shadow_mixed && n1 > n0 {
-                        // A shadow boundary: shade every fine sample.
-                        let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
-                        shaded = shade_set(&fine, n1, agreed);
-                        n = n1;
-                        r.refined += 1;
-                    } else if mixed && n1 > n0 {
-                        // A geometry edge: fine coverage, each fine sample
-                        // taking its triangle's mean shading over the base
-                        // samples (or, for a triangle no base sample saw,
-                        // its shading at its first fine sample).
-                        let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
-                        let mut by_triangle: Vec<(u32, Shaded, usize)> = Vec::new();
-                        for (s, id, _) in shaded.iter().flatten() {
-                            match by_triangle.iter_mut().find(|t| t.0 == *id) {
-                                Some(t) => {
-                                    for c in 0..3 {
-                                        t.1.rgb[c] += s.rgb[c];
-                                    }
-                                    t.1.normal += s.normal;
-                                    t.2 += 1;
-                                }
-                                None => by_triangle.push((
-                                    *id,
-                                    Shaded {
-                                        rgb: s.rgb,
-                                        lit: s.lit,
-                                        normal: s.normal,
-                                    },
-                                    1,
-                                )),
-                            }
-                        }
-                        for t in &mut by_triangle {
-                            let k = t.2 as f64;
-                            t.1.rgb = t.1.rgb.map(|v| v / k);
-                            t.1.normal /= k;
-                            t.2 = 1;
-                        }
-                        shaded = fine
-                            .iter()
-                            .enumerate()
-                            .map(|(k, &(id, key))| {
-                                (id != u32::MAX).then(|| {
-                                    let s = match by_triangle.iter().find(|t| t.0 == id) {
-                                        Some(t) => t.1.clone(),
-                                        None => {
-                                            let (x, y) = sample_position(px, py, k, n1);
-                                            let s = shade(scene, bvh, prepared, id, x, y);
-                                            by_triangle.push((id, s.clone(), 1));
-                                            s
-                                        }
-                                    };
-                                    (s, id, key)
-                                })
-                            })
-                            .collect();
-                        n = n1;
-                        r.refined += 1;
-                    }
-                    let count = (n * n) as f64;
-                    let mut sum = [0.0f64; 3];
-                    let mut nsum = DVec3::ZERO;
-                    let mut covered = 0usize;
-                    let mut nearest = f64::INFINITY;
-                    let mut ids: Vec<u32> = Vec::new();
-                    for (s, id, key) in shaded.iter().flatten() {
-                        for c in 0..3 {
-                            sum[c] += s.rgb[c];
-                        }
-                        nsum += s.normal;
-                        covered += 1;
-                        nearest = nearest.min(depth_of_key(projection, *key));
-                        ids.push(*id);
-                    }
-                    if ids.is_empty() {
-                        continue;
-                    }
-                    ids.sort_unstable();
-                    let (mut best, mut best_run, mut run) = (ids[0], 0usize, 0usize);
-                    for i in 0..ids.len() {
-                        run = if i > 0 && ids[i] == ids[i - 1] {
-                            run + 1
-                        } else {
-                            1
-                        };
-                        if run > best_run {
-                            best_run = run;
-                            best = ids[i];
-                        }
-                    }
-                    r.radiance[local] = sum.map(|v| (v / count) as f32);
-                    r.coverage[local] = (covered as f64 / count) as f32;
-                    r.depth[local] = nearest as f32;
-                    let nm = nsum.try_normalize().unwrap_or(DVec3::ZERO);
-                    r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
-                    r.face_id[local] = best + 1;
-                }
-            }
+    // One tile's pixels, from its own samples only.
+    let render_tile = |t: usize| -> TileResult {
+        let (tx, ty) = (t % tiles_x, t / tiles_x);
+        let (x0, y0) = (tx * TILE, ty * TILE);
+        let (w, h) = (TILE.min(width - x0), TILE.min(height - y0));
+        let bin = &bins[t];
+        let mut r = TileResult {
+            x0,
+            w,
+            h,
+            radiance: vec![[0.0; 3]; w * h],
+            coverage: vec![0.0; w * h],
+            depth: vec![f32::INFINITY; w * h],
+            normal: vec![[0.0; 3]; w * h],
+            face_id: vec![0; w * h],
+            sample_tri: vec![u32::MAX; w * h * n0 * n0],
+            sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
+            refined: 0,
+        };
+        if bin.is_empty() {
+            // No triangle reaches the tile: every pixel stays empty.
             progress.inc(1);
-            r
-        })
-        .collect();
-    // Gather the tiles into the frame, one row of tiles per task: every
-    // pixel of the frame belongs to exactly one tile.
+            return r;
+        }
+        let raster = raster_tile(&screen, bin, x0, y0, w, h, n0);
+        for py in y0..y0 + h {
+            for px in x0..x0 + w {
+                let local = (py - y0) * w + (px - x0);
+                let (base, missed) = (raster.pixel(local), raster.missed[local]);
+                let bin = &raster.candidates[local];
+                for (k, &(id, key)) in base.iter().enumerate() {
+                    r.sample_tri[local * n0 * n0 + k] = id;
+                    if id != u32::MAX {
+                        r.sample_depth[local * n0 * n0 + k] = depth_of_key(projection, key) as f32;
+                    }
+                }
+                let mixed = missed || base.iter().any(|s| s.0 != base[0].0);
+                if !mixed && base[0].0 == u32::MAX {
+                    continue;
+                }
+                let shade_set = |samples: &[(u32, f64)], n: usize, known: KnownLights| {
+                    samples
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &(id, key))| {
+                            (id != u32::MAX).then(|| {
+                                let (x, y) = sample_position(px, py, k, n);
+                                (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                };
+                let mut shaded = shade_set(base, n0, KnownLights::NONE);
+                let mut n = n0;
+                let agreed = KnownLights::agreed(&shaded);
+                let shadow_mixed = agreed.known != u64::MAX;
+                let steep_pixel = steep(&shaded);
+                if (mixed || shadow_mixed || steep_pixel) && n1 > n0 {
+                    // Exact coverage where it can be solved: each
+                    // triangle's visible area of the pixel in closed
+                    // form, times its mean shading over the samples
+                    // that see it (the fine ones at a shadow boundary).
+                    if let Some(parts) = exact_pixel(
+                        scene,
+                        bvh,
+                        prepared,
+                        &screen,
+                        bin,
+                        px,
+                        py,
+                        if shadow_mixed || steep_pixel {
+                            None
+                        } else {
+                            Some(&shaded)
+                        },
+                        n1,
+                        agreed,
+                    ) {
+                        r.refined += 1;
+                        r.radiance[local] = parts.radiance;
+                        r.coverage[local] = parts.coverage;
+                        r.depth[local] = parts.depth;
+                        r.normal[local] = parts.normal;
+                        r.face_id[local] = parts.face_id;
+                        continue;
+                    }
+                }
+                if shadow_mixed && n1 > n0 {
+                    // A shadow boundary: shade every fine sample.
+                    let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
+                    shaded = shade_set(&fine, n1, agreed);
+                    n = n1;
+                    r.refined += 1;
+                } else if mixed && n1 > n0 {
+                    // A geometry edge: fine coverage, each fine sample
+                    // taking its triangle's mean shading over the base
+                    // samples (or, for a triangle no base sample saw,
+                    // its shading at its first fine sample).
+                    let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
+                    let mut by_triangle: Vec<(u32, Shaded, usize)> = Vec::new();
+                    for (s, id, _) in shaded.iter().flatten() {
+                        match by_triangle.iter_mut().find(|t| t.0 == *id) {
+                            Some(t) => {
+                                for c in 0..3 {
+                                    t.1.rgb[c] += s.rgb[c];
+                                }
+                                t.1.normal += s.normal;
+                                t.2 += 1;
+                            }
+                            None => by_triangle.push((
+                                *id,
+                                Shaded {
+                                    rgb: s.rgb,
+                                    lit: s.lit,
+                                    normal: s.normal,
+                                },
+                                1,
+                            )),
+                        }
+                    }
+                    for t in &mut by_triangle {
+                        let k = t.2 as f64;
+                        t.1.rgb = t.1.rgb.map(|v| v / k);
+                        t.1.normal /= k;
+                        t.2 = 1;
+                    }
+                    shaded = fine
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &(id, key))| {
+                            (id != u32::MAX).then(|| {
+                                let s = match by_triangle.iter().find(|t| t.0 == id) {
+                                    Some(t) => t.1.clone(),
+                                    None => {
+                                        let (x, y) = sample_position(px, py, k, n1);
+                                        let s = shade(scene, bvh, prepared, id, x, y);
+                                        by_triangle.push((id, s.clone(), 1));
+                                        s
+                                    }
+                                };
+                                (s, id, key)
+                            })
+                        })
+                        .collect();
+                    n = n1;
+                    r.refined += 1;
+                }
+                let count = (n * n) as f64;
+                let mut sum = [0.0f64; 3];
+                let mut nsum = DVec3::ZERO;
+                let mut covered = 0usize;
+                let mut nearest = f64::INFINITY;
+                let mut ids: Vec<u32> = Vec::new();
+                for (s, id, key) in shaded.iter().flatten() {
+                    for c in 0..3 {
+                        sum[c] += s.rgb[c];
+                    }
+                    nsum += s.normal;
+                    covered += 1;
+                    nearest = nearest.min(depth_of_key(projection, *key));
+                    ids.push(*id);
+                }
+                if ids.is_empty() {
+                    continue;
+                }
+                ids.sort_unstable();
+                let (mut best, mut best_run, mut run) = (ids[0], 0usize, 0usize);
+                for i in 0..ids.len() {
+                    run = if i > 0 && ids[i] == ids[i - 1] {
+                        run + 1
+                    } else {
+                        1
+                    };
+                    if run > best_run {
+                        best_run = run;
+                        best = ids[i];
+                    }
+                }
+                r.radiance[local] = sum.map(|v| (v / count) as f32);
+                r.coverage[local] = (covered as f64 / count) as f32;
+                r.depth[local] = nearest as f32;
+                let nm = nsum.try_normalize().unwrap_or(DVec3::ZERO);
+                r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
+                r.face_id[local] = best + 1;
+            }
+        }
+        progress.inc(1);
+        r
+    };
+    // Each row of tiles is one task, which renders its tiles in turn and
+    // copies each into the frame as it finishes (every pixel belongs to
+    // exactly one tile), so that no more than one tile per thread is held
+    // apart from the frame.
     let ns = n0 * n0;
     let rows = TILE * width;
     let mut out = FaceBuffers {
@@ -1039,9 +1038,10 @@ pub fn render_faces(
         face_id: vec![0; width * height],
         sample_tri: vec![0; width * height * ns],
         sample_depth: vec![0.0; width * height * ns],
-        refined_pixels: tiles.iter().map(|t| t.refined).sum(),
+        refined_pixels: 0,
     };
-    out.radiance
+    let refined = out
+        .radiance
         .par_chunks_mut(rows)
         .zip(out.coverage.par_chunks_mut(rows))
         .zip(out.depth.par_chunks_mut(rows))
@@ -1049,13 +1049,16 @@ pub fn render_faces(
         .zip(out.face_id.par_chunks_mut(rows))
         .zip(out.sample_tri.par_chunks_mut(rows * ns))
         .zip(out.sample_depth.par_chunks_mut(rows * ns))
-        .zip(tiles.par_chunks(tiles_x))
-        .for_each(
+        .enumerate()
+        .map(
             |(
+                ty,
                 ((((((radiance, coverage), depth), normal), face_id), sample_tri), sample_depth),
-                row,
             )| {
-                for t in row {
+                let mut refined = 0;
+                for tx in 0..tiles_x {
+                    let t = &render_tile(ty * tiles_x + tx);
+                    refined += t.refined;
                     for y in 0..t.h {
                         for x in 0..t.w {
                             let l = y * t.w + x;
@@ -1073,7 +1076,10 @@ pub fn render_faces(
                         }
                     }
                 }
+                refined
             },
-        );
+        )
+        .sum();
+    out.refined_pixels = refined;
     out
 }
