@@ -97,6 +97,10 @@ struct SliceLight {
     /// the highlight sits.
     grey: Vec<f64>,
     moment: Vec<f64>,
+    /// Per slice, its centre point and projection factor K there (where
+    /// the slice was needed and lit), which a splat step at the node's own
+    /// parameter reuses.
+    frame: Vec<Option<(DVec3, f64)>>,
 }
 
 impl SliceLight {
@@ -106,6 +110,7 @@ impl SliceLight {
             diffuse: vec![[0.0; 3]; slices],
             grey: vec![0.0; slices],
             moment: vec![0.0; slices],
+            frame: Vec::new(),
         }
     }
 }
@@ -533,6 +538,24 @@ fn draw_edge(
         .map(|s| normal(0.5 * (bounds[s] + bounds[s + 1])))
         .collect();
     let bound_normals: Vec<DVec3> = bounds.iter().map(|&b| normal(b)).collect();
+    // M(φ) = sin φ U − cos φ W at the bounds, the antiderivative of N(φ):
+    // a slice that faces the viewer at both bounds (so throughout, being
+    // shorter than π) has ∫ N·V dφ = V·(M(hi) − M(lo)).
+    let bound_antiderivatives: Vec<DVec3> = bounds
+        .iter()
+        .map(|&b| {
+            let (sin, cos) = super::trig::sin_cos(b);
+            sin * e.u - cos * e.w
+        })
+        .collect();
+    let facing_width = |s: usize, v: DVec3| {
+        if bound_normals[s].dot(v) >= 0.0 && bound_normals[s + 1].dot(v) >= 0.0 {
+            v.dot(bound_antiderivatives[s + 1] - bound_antiderivatives[s])
+                .max(0.0)
+        } else {
+            facing_measure(e.u, e.w, bounds[s], bounds[s + 1], v)
+        }
+    };
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
@@ -602,7 +625,7 @@ fn draw_edge(
             (bounds.clone(), 1.0)
         };
         // Per needed slice: its centre point, view direction and K.
-        let slice_frame: Vec<Option<(DVec3, f64)>> = (0..slices)
+        out.frame = (0..slices)
             .map(|s| {
                 if !need[s] {
                     return None;
@@ -672,7 +695,7 @@ fn draw_edge(
                     &directions,
                 );
                 for (s, q) in (g..g_end).zip(&q) {
-                    let Some((x, k)) = slice_frame[s] else {
+                    let Some((x, k)) = out.frame[s] else {
                         continue;
                     };
                     // The light's irradiance at the slice's own point.
@@ -827,12 +850,20 @@ fn draw_edge(
                 0.5
             };
             let shares = sub_shares(centroid, sublines);
-            // The fillet's own coverage: its projected width at this step.
-            let xs = at(centre_normals[s], t);
+            // The fillet's own coverage: its projected width at this step
+            // (at a node's own parameter, with the node's K).
+            let cached = (f == 0.0 && node_t(k0) == t)
+                .then(|| l0.frame.get(s).copied().flatten())
+                .flatten();
+            let (xs, k) = match cached {
+                Some((x, k)) => (x, Some(k)),
+                None => {
+                    let x = at(centre_normals[s], t);
+                    (x, projection_factor(cam, x, t_dir, cam.view_direction(x)))
+                }
+            };
             let vs = cam.view_direction(xs);
-            let width = projection_factor(cam, xs, t_dir, vs).map_or(0.0, |k| {
-                e.radius * k * facing_measure(e.u, e.w, bounds[s], bounds[s + 1], vs)
-            });
+            let width = k.map_or(0.0, |k| e.radius * k * facing_width(s, vs));
             if width <= 0.0 && spec.iter().chain(&diff).all(|&v| v <= 0.0) {
                 continue;
             }
