@@ -226,7 +226,7 @@ pub fn slice_responses_along(
     l: DVec3,
     v: DVec3,
     material: &Prepared,
-    directions: &dyn Fn(f64, DVec3) -> (DVec3, DVec3),
+    directions: &impl Fn(f64, DVec3) -> (DVec3, DVec3),
 ) -> Vec<SliceResponse> {
     let model = material.model();
     let mut out = vec![SliceResponse::default(); bounds.len().saturating_sub(1)];
