@@ -300,6 +300,11 @@ fn trims_at(edges: &[WorldEdge], (ends, run_of): &EndsByVertex) -> Vec<[f64; 2]>
 }
 
 /// Pieces of the screen segment a→b inside each pixel: (pixel, length).
+///
+/// The segment's parameters where it crosses pixel lines (integers
+/// strictly between its ends' coordinates) come in increasing order along
+/// each axis, so the pieces' ends are the merge of the two runs and of
+/// the end t = 1: no sort, no buffer.
 pub(crate) fn clip_to_pixels(
     a: [f64; 2],
     b: [f64; 2],
@@ -309,65 +314,86 @@ pub(crate) fn clip_to_pixels(
 ) {
     let d = [b[0] - a[0], b[1] - a[1]];
     let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
-    if len <= 0.0 {
-        return;
+    if len <= 0.0 || !len.is_finite() {
+        return; // no length, or a point at infinity: nothing in any pixel
     }
-    // The segment's parameters at its ends and where it crosses pixel
-    // lines (integers strictly between its ends' coordinates): on the
-    // stack for a short segment, as most are.
-    let crossings = |axis: usize| {
-        let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
-        if d[axis] == 0.0 {
-            0.0
+    // The crossings of one axis in increasing t: the integers k with
+    // lo < k < hi, upwards where the segment runs up that axis, downwards
+    // where it runs down; `next` is the coming one's t (∞ when none is left).
+    struct Crossings {
+        k: f64,
+        last: f64,
+        step: f64,
+        origin: f64,
+        slope: f64,
+        next: f64,
+    }
+    impl Crossings {
+        fn new(a: f64, d: f64, b: f64) -> Crossings {
+            let (lo, hi) = (a.min(b), a.max(b));
+            let (first, last) = (lo.floor() + 1.0, hi.ceil() - 1.0);
+            let (k, last, step) = if d > 0.0 {
+                (first, last, 1.0)
+            } else {
+                (last, first, -1.0)
+            };
+            let mut c = Crossings {
+                k,
+                last,
+                step,
+                origin: a,
+                slope: d,
+                next: f64::INFINITY,
+            };
+            if d != 0.0 {
+                c.set_next();
+            }
+            c
+        }
+        fn set_next(&mut self) {
+            let remaining = if self.step > 0.0 {
+                self.k <= self.last
+            } else {
+                self.k >= self.last
+            };
+            self.next = if remaining {
+                (self.k - self.origin) / self.slope
+            } else {
+                f64::INFINITY
+            };
+        }
+        fn advance(&mut self) {
+            self.k += self.step;
+            self.set_next();
+        }
+    }
+    let mut runs = [
+        Crossings::new(a[0], d[0], b[0]),
+        Crossings::new(a[1], d[1], b[1]),
+    ];
+    let mut end_pending = true;
+    let mut t0 = 0.0;
+    loop {
+        // The smallest of the two runs' next crossings and the end t = 1.
+        let end = if end_pending { 1.0 } else { f64::INFINITY };
+        let axis = usize::from(runs[1].next < runs[0].next);
+        let t1 = runs[axis].next.min(end);
+        if !t1.is_finite() {
+            break;
+        }
+        if runs[axis].next < end {
+            runs[axis].advance();
         } else {
-            (hi.ceil() - lo.floor() - 1.0).max(0.0)
+            end_pending = false;
         }
-    };
-    let needed = 2.0 + crossings(0) + crossings(1);
-    if !needed.is_finite() {
-        return; // a point at infinity: no length in any pixel
-    }
-    let mut on_stack = [0.0f64; 16];
-    let mut on_heap = Vec::new();
-    // Two spare places against rounding in the count.
-    let ts: &mut [f64] = if needed + 2.0 <= on_stack.len() as f64 {
-        &mut on_stack
-    } else {
-        on_heap.resize(needed as usize + 2, 0.0);
-        &mut on_heap
-    };
-    let mut count = 0;
-    let mut push = |t: f64| {
-        if count < ts.len() {
-            ts[count] = t;
-            count += 1;
-        }
-    };
-    push(0.0);
-    push(1.0);
-    for axis in 0..2 {
-        if d[axis] != 0.0 {
-            let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
-            let mut k = lo.floor() + 1.0;
-            while k < hi {
-                push((k - a[axis]) / d[axis]);
-                k += 1.0;
+        if t1 > t0 {
+            let tm = 0.5 * (t0 + t1);
+            let (x, y) = (a[0] + d[0] * tm, a[1] + d[1] * tm);
+            if x >= 0.0 && y >= 0.0 && x < width as f64 && y < height as f64 {
+                out.push(((y as usize * width + x as usize) as u32, (t1 - t0) * len));
             }
         }
-    }
-    let ts = &mut ts[..count];
-    ts.sort_by(f64::total_cmp);
-    for pair in ts.windows(2) {
-        let (t0, t1) = (pair[0], pair[1]);
-        if t1 <= t0 {
-            continue;
-        }
-        let tm = 0.5 * (t0 + t1);
-        let (x, y) = (a[0] + d[0] * tm, a[1] + d[1] * tm);
-        if x < 0.0 || y < 0.0 || x >= width as f64 || y >= height as f64 {
-            continue;
-        }
-        out.push(((y as usize * width + x as usize) as u32, (t1 - t0) * len));
+        t0 = t0.max(t1);
     }
 }
 
@@ -1140,5 +1166,75 @@ mod tests {
         assert!(out.iter().all(|&(p, _)| p < 100));
         assert_eq!(out.first().unwrap().0, 0);
         assert_eq!(out.last().unwrap().0, 3 * 10 + 5);
+    }
+
+    /// The merged crossings give exactly the pieces of the plain method:
+    /// every parameter where the segment meets a pixel line, sorted, and
+    /// each gap between two of them given to the pixel of its midpoint.
+    /// Over segments in every direction, axis-aligned ones, ones through
+    /// pixel corners, ones ending on pixel lines and ones leaving the
+    /// frame.
+    #[test]
+    fn pixel_clipping_matches_sorted_crossings() {
+        fn sorted_crossings(a: [f64; 2], b: [f64; 2], w: usize, h: usize) -> Vec<(u32, f64)> {
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if len <= 0.0 {
+                return Vec::new();
+            }
+            let mut ts = vec![0.0, 1.0];
+            for axis in 0..2 {
+                if d[axis] != 0.0 {
+                    let (lo, hi) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
+                    let mut k = lo.floor() + 1.0;
+                    while k < hi {
+                        ts.push((k - a[axis]) / d[axis]);
+                        k += 1.0;
+                    }
+                }
+            }
+            ts.sort_by(f64::total_cmp);
+            let mut out = Vec::new();
+            for pair in ts.windows(2) {
+                let (t0, t1) = (pair[0], pair[1]);
+                let tm = 0.5 * (t0 + t1);
+                let (x, y) = (a[0] + d[0] * tm, a[1] + d[1] * tm);
+                if t1 > t0 && x >= 0.0 && y >= 0.0 && x < w as f64 && y < h as f64 {
+                    out.push(((y as usize * w + x as usize) as u32, (t1 - t0) * len));
+                }
+            }
+            out
+        }
+        let mut cases = vec![
+            ([1.0, 1.0], [4.0, 4.0]),
+            ([4.0, 1.0], [1.0, 4.0]),
+            ([2.5, 1.0], [2.5, 6.0]),
+            ([6.0, 2.5], [1.0, 2.5]),
+            ([2.0, 2.0], [2.0, 2.0]),
+            ([-1.5, 3.2], [12.0, 4.1]),
+            ([0.25, 0.75], [0.5, 0.5]),
+        ];
+        // A fixed pseudo-random spread of short and long segments.
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let a = [12.0 * next() - 1.0, 12.0 * next() - 1.0];
+            let reach = if next() < 0.5 { 0.6 } else { 8.0 };
+            let b = [
+                a[0] + reach * (2.0 * next() - 1.0),
+                a[1] + reach * (2.0 * next() - 1.0),
+            ];
+            cases.push((a, b));
+        }
+        for (a, b) in cases {
+            let mut out = Vec::new();
+            clip_to_pixels(a, b, 10, 10, &mut out);
+            assert_eq!(out, sorted_crossings(a, b, 10, 10), "segment {a:?} → {b:?}");
+        }
     }
 }
