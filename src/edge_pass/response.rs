@@ -60,17 +60,14 @@ fn nodes_for(lo: f64, hi: f64, poles: &[(f64, f64)]) -> &'static [(f64, f64)] {
     let rho = poles
         .iter()
         .map(|&(at, width)| {
-            // z = (pole − centre) / half as a complex number; ρ = |z ± √(z² − 1)|
-            // on the branch with |·| ≥ 1.
+            // z = (pole − centre) / half as a complex number. The ellipse
+            // with foci ±1 through z has semi-major axis
+            // s = (|z − 1| + |z + 1|)/2, and ρ = s + √(s² − 1)
+            // (= |z ± √(z² − 1)| on the branch with |·| ≥ 1).
             let (re, im) = ((at - centre) / half, width / half);
-            let (zr, zi) = (re * re - im * im - 1.0, 2.0 * re * im);
-            // The principal square root of zr + i zi, without trigonometry.
-            let m = (zr * zr + zi * zi).sqrt();
-            let sr = (0.5 * (m + zr)).max(0.0).sqrt();
-            let si = (0.5 * (m - zr)).max(0.0).sqrt().copysign(zi);
-            ((re + sr).powi(2) + (im + si).powi(2))
-                .sqrt()
-                .max(((re - sr).powi(2) + (im - si).powi(2)).sqrt())
+            let im2 = im * im;
+            let s = 0.5 * (((re - 1.0).powi(2) + im2).sqrt() + ((re + 1.0).powi(2) + im2).sqrt());
+            s + (s * s - 1.0).max(0.0).sqrt()
         })
         .fold(f64::INFINITY, f64::min);
     // Away from every singularity the integrand still turns with the
