@@ -320,6 +320,9 @@ pub(crate) fn clip_to_pixels(
     // The crossings of one axis in increasing t: the integers k with
     // lo < k < hi, upwards where the segment runs up that axis, downwards
     // where it runs down; `next` is the coming one's t (∞ when none is left).
+    // Only the lines 0..=size bound pieces inside the frame, so the others
+    // are skipped: a segment reaching far off screen (a point just in front
+    // of the near plane) costs no more than one across the frame.
     struct Crossings {
         k: f64,
         last: f64,
@@ -329,9 +332,12 @@ pub(crate) fn clip_to_pixels(
         next: f64,
     }
     impl Crossings {
-        fn new(a: f64, d: f64, b: f64) -> Crossings {
+        fn new(a: f64, d: f64, b: f64, size: usize) -> Crossings {
             let (lo, hi) = (a.min(b), a.max(b));
-            let (first, last) = (lo.floor() + 1.0, hi.ceil() - 1.0);
+            let (first, last) = (
+                (lo.floor() + 1.0).max(0.0),
+                (hi.ceil() - 1.0).min(size as f64),
+            );
             let (k, last, step) = if d > 0.0 {
                 (first, last, 1.0)
             } else {
@@ -368,8 +374,8 @@ pub(crate) fn clip_to_pixels(
         }
     }
     let mut runs = [
-        Crossings::new(a[0], d[0], b[0]),
-        Crossings::new(a[1], d[1], b[1]),
+        Crossings::new(a[0], d[0], b[0], width),
+        Crossings::new(a[1], d[1], b[1], height),
     ];
     let mut end_pending = true;
     let mut t0 = 0.0;
@@ -1234,6 +1240,8 @@ mod tests {
             ([2.0, 2.0], [2.0, 2.0]),
             ([-1.5, 3.2], [12.0, 4.1]),
             ([0.25, 0.75], [0.5, 0.5]),
+            ([-20000.5, 3.3], [5.5, 4.1]),
+            ([4.2, 30000.0], [6.7, -2.5]),
         ];
         // A fixed pseudo-random spread of short and long segments.
         let mut x = 0x2545_F491_4F6C_DD1Du64;
