@@ -706,19 +706,8 @@ fn draw_edge(
                 let Some(inc_g) = light.incident(xg) else {
                     continue;
                 };
-                // The light's position (or fixed direction) and the eye,
-                // taken out of their enums once per call: the closure runs
-                // at every quadrature node. The same arithmetic as
-                // `Light::direction_from` and `Camera::view_direction`.
-                let light_at = match *light {
-                    crate::render::scene::Light::Point { position, .. }
-                    | crate::render::scene::Light::Spot { position, .. } => Ok(position),
-                    crate::render::scene::Light::Sun { direction, .. } => Err(-direction),
-                };
-                let eye = match cam.projection {
-                    crate::render::scene::Projection::Perspective { .. } => Ok(cam.eye),
-                    crate::render::scene::Projection::Orthographic { .. } => Err(cam.back),
-                };
+                // The fillet's axis point at t, once per call: the closure
+                // runs at every quadrature node.
                 let base_t = base(t);
                 let directions = |phi_s: f64, n_s: DVec3| {
                     // With flat faces the shading sweep is the geometric one.
@@ -728,15 +717,8 @@ fn draw_edge(
                         normal(to_geometric(phi_s))
                     };
                     let x = base_t + sign * e.radius * n;
-                    let l = match light_at {
-                        Ok(position) => (position - x).try_normalize().unwrap_or(inc_g.to_light),
-                        Err(direction) => direction,
-                    };
-                    let v = match eye {
-                        Ok(eye) => (eye - x).normalize(),
-                        Err(back) => back,
-                    };
-                    (l, v)
+                    let l = light.direction_from(x).unwrap_or(inc_g.to_light);
+                    (l, cam.view_direction(x))
                 };
                 let q = super::response::slice_responses_along(
                     su,
