@@ -382,6 +382,31 @@ fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f
     shade_lit(scene, bvh, prepared, tri, x, y, KnownLights::NONE)
 }
 
+/// Shade each of pixel (px, py)'s n × n raster samples (triangle, depth
+/// key) that a triangle covers, with the lights in `known` not traced.
+#[allow(clippy::too_many_arguments)]
+fn shade_samples(
+    scene: &Scene,
+    bvh: &Bvh,
+    prepared: &[Prepared],
+    samples: &[(u32, f64)],
+    px: usize,
+    py: usize,
+    n: usize,
+    known: KnownLights,
+) -> Vec<ShadedSample> {
+    samples
+        .iter()
+        .enumerate()
+        .map(|(k, &(id, key))| {
+            (id != u32::MAX).then(|| {
+                let (x, y) = sample_position(px, py, k, n);
+                (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
+            })
+        })
+        .collect()
+}
+
 /// Lights (by index modulo this) that keep their own last occluder.
 const SHADOW_CACHE_LIGHTS: usize = 16;
 
@@ -574,16 +599,7 @@ fn exact_pixel(
         Some(b) => b,
         None => {
             let (raster, _) = raster_pixel(screen, bin, px, py, n1);
-            fine = raster
-                .iter()
-                .enumerate()
-                .map(|(k, &(id, key))| {
-                    (id != u32::MAX).then(|| {
-                        let (x, y) = sample_position(px, py, k, n1);
-                        (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
-                    })
-                })
-                .collect::<Vec<_>>();
+            fine = shade_samples(scene, bvh, prepared, &raster, px, py, n1, known);
             &fine
         }
     };
@@ -873,16 +889,7 @@ pub fn render_faces(
                     continue;
                 }
                 let shade_set = |samples: &[(u32, f64)], n: usize, known: KnownLights| {
-                    samples
-                        .iter()
-                        .enumerate()
-                        .map(|(k, &(id, key))| {
-                            (id != u32::MAX).then(|| {
-                                let (x, y) = sample_position(px, py, k, n);
-                                (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
-                            })
-                        })
-                        .collect::<Vec<_>>()
+                    shade_samples(scene, bvh, prepared, samples, px, py, n, known)
                 };
                 let mut shaded = shade_set(base, n0, KnownLights::NONE);
                 let mut n = n0;
