@@ -93,10 +93,13 @@ const QUANTITIES: usize = 7;
 /// interpolant, the rule being exact to degree 2n − 1), and
 /// ∫_{−1}^{ξ} P_0 = ξ + 1, ∫_{−1}^{ξ} P_k = (P_{k+1} − P_{k−1})/(2k + 1),
 /// the integral over [0, x] is Σ_i f_i ω_i(x) with
-/// ω_i(x) = Σ_k T_ik I_k(ξ), T_ik = ½ (2k + 1) w_i P_k(ξ_i).
-/// T depends only on the rule, so it is tabulated once per rule.
+/// ω_i(x) = Σ_k S_ik J_k(ξ), J_0 = ξ + 1, J_k = P_{k+1} − P_{k−1}, and
+/// S_ik = ½ w_i P_k(ξ_i) (the factor 2k + 1 of c_k cancels the 1/(2k + 1)
+/// of the antiderivative, except for k = 0 where it is 1).
+/// S depends only on the rule, so it is tabulated once per rule.
 struct PartialWeights {
-    /// T_ik for each rule of n = 1..=MAX_NODES nodes.
+    /// S_ik for each rule of n = 1..=MAX_NODES nodes, stored by k then i
+    /// (zero past n), so that ω is a sum of whole rows scaled by J_k.
     tables: Vec<[[f64; MAX_NODES]; MAX_NODES]>,
 }
 
@@ -107,14 +110,14 @@ impl PartialWeights {
             tables: rules()
                 .iter()
                 .map(|rule| {
-                    let mut t = [[0.0; MAX_NODES]; MAX_NODES];
-                    for (row, &(x, w)) in t.iter_mut().zip(rule) {
+                    let mut s = [[0.0; MAX_NODES]; MAX_NODES];
+                    for (i, &(x, w)) in rule.iter().enumerate() {
                         let p = legendre_values(2.0 * x - 1.0, rule.len());
-                        for (k, tk) in row.iter_mut().enumerate().take(rule.len()) {
-                            *tk = 0.5 * (2 * k + 1) as f64 * w * p[k];
+                        for (k, row) in s.iter_mut().enumerate().take(rule.len()) {
+                            row[i] = 0.5 * w * p[k];
                         }
                     }
-                    t
+                    s
                 })
                 .collect(),
         })
@@ -124,17 +127,17 @@ impl PartialWeights {
     fn at(&self, n: usize, to: f64) -> [f64; MAX_NODES] {
         let xi = 2.0 * to - 1.0;
         let p = legendre_values(xi, n);
-        let mut integral = [0.0; MAX_NODES];
-        for (k, ik) in integral.iter_mut().enumerate().take(n) {
-            *ik = if k == 0 {
+        let mut omega = [0.0; MAX_NODES];
+        for (k, row) in self.tables[n - 1].iter().enumerate().take(n) {
+            let j = if k == 0 {
                 xi + 1.0
             } else {
-                (p[k + 1] - p[k - 1]) / (2 * k + 1) as f64
+                p[k + 1] - p[k - 1]
             };
-        }
-        let mut omega = [0.0; MAX_NODES];
-        for (o, row) in omega.iter_mut().zip(&self.tables[n - 1]).take(n) {
-            *o = row.iter().zip(&integral).take(n).map(|(t, i)| t * i).sum();
+            // Whole rows (zero past n): independent lanes, no chain of sums.
+            for (o, s) in omega.iter_mut().zip(row) {
+                *o += s * j;
+            }
         }
         omega
     }
@@ -154,7 +157,9 @@ fn weighted_sum(
     sum
 }
 
-/// P_0 .. P_n at ξ, by P_{k+1} = ((2k + 1) ξ P_k − k P_{k−1}) / (k + 1).
+/// P_0 .. P_n at ξ, by Bonnet's recursion
+/// P_{k+1} = ((2k + 1) ξ P_k − k P_{k−1}) / (k + 1), its two coefficients
+/// divided out once ([`BONNET`]).
 fn legendre_values(xi: f64, n: usize) -> [f64; MAX_NODES + 1] {
     let mut p = [0.0; MAX_NODES + 1];
     p[0] = 1.0;
@@ -162,10 +167,23 @@ fn legendre_values(xi: f64, n: usize) -> [f64; MAX_NODES + 1] {
         p[1] = xi;
     }
     for k in 1..n {
-        p[k + 1] = ((2 * k + 1) as f64 * xi * p[k] - k as f64 * p[k - 1]) / (k + 1) as f64;
+        let (a, b) = BONNET[k];
+        p[k + 1] = a * xi * p[k] - b * p[k - 1];
     }
     p
 }
+
+/// ((2k + 1)/(k + 1), k/(k + 1)) for k = 0..MAX_NODES.
+const BONNET: [(f64, f64); MAX_NODES + 1] = {
+    let mut c = [(0.0, 0.0); MAX_NODES + 1];
+    let mut k = 0;
+    while k <= MAX_NODES {
+        let kf = k as f64;
+        c[k] = ((2.0 * kf + 1.0) / (kf + 1.0), kf / (kf + 1.0));
+        k += 1;
+    }
+    c
+};
 
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
 fn across(u: DVec3, w: DVec3, x: DVec3) -> (f64, f64) {
