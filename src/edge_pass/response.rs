@@ -74,13 +74,27 @@ fn nodes_for(lo: f64, hi: f64, poles: &[(f64, f64)]) -> &'static [(f64, f64)] {
     // cosines of the sweep (scale 1 rad): at least as many nodes as that
     // needs.
     let smooth = 2.0 + (8.0 * half).ceil();
-    let n = if rho > 1.0 + 1e-12 {
-        (PIECE_TOLERANCE.recip().ln() / rho.ln()).ceil()
-    } else {
-        MAX_NODES as f64
-    };
-    let n = n.max(smooth).clamp(3.0, MAX_NODES as f64) as usize;
+    // The least n with ρ^(−n) ≤ PIECE_TOLERANCE, i.e. ρ ≥ tolerance^(−1/n),
+    // from 3 nodes up (fewer are never used).
+    let thresholds = node_thresholds();
+    let n = (3..MAX_NODES)
+        .find(|&n| rho >= thresholds[n])
+        .unwrap_or(MAX_NODES);
+    let n = (n as f64).max(smooth).min(MAX_NODES as f64) as usize;
     &rules()[n - 1]
+}
+
+/// PIECE_TOLERANCE^(−1/n) for n = 0..=MAX_NODES (∞ at n = 0): an n-node
+/// rule suffices where ρ reaches it.
+fn node_thresholds() -> &'static [f64; MAX_NODES + 1] {
+    static THRESHOLDS: OnceLock<[f64; MAX_NODES + 1]> = OnceLock::new();
+    THRESHOLDS.get_or_init(|| {
+        let mut t = [f64::INFINITY; MAX_NODES + 1];
+        for (n, tn) in t.iter_mut().enumerate().skip(1) {
+            *tn = PIECE_TOLERANCE.powf(-1.0 / n as f64);
+        }
+        t
+    })
 }
 
 /// Diffuse (3), specular (3) and the specular moment: what a piece sums.
