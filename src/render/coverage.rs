@@ -234,6 +234,31 @@ fn subtract(pieces: &[Polygon], region: &[HalfPlane], out: &mut Vec<Polygon>) ->
     let mut outside = Polygon::unit_square();
     let mut next = Polygon::unit_square();
     for piece in pieces {
+        // Wholly outside one half-plane: outside the region, kept whole.
+        // Wholly inside every one: hidden. (Either way the clipping below
+        // would give the same area, in more pieces.)
+        let side = |h: &HalfPlane| {
+            let mut d = piece.corners().iter().map(|&p| h.eval(p));
+            let first = d.next().unwrap_or(0.0);
+            d.fold((first, first), |(lo, hi), v| (lo.min(v), hi.max(v)))
+        };
+        let mut all_inside = true;
+        let mut outside_one = false;
+        for h in region {
+            let (lo, hi) = side(h);
+            if hi < 0.0 {
+                outside_one = true;
+                break;
+            }
+            all_inside &= lo >= 0.0;
+        }
+        if outside_one {
+            out.push(*piece);
+            continue;
+        }
+        if all_inside {
+            continue;
+        }
         let mut inside = *piece;
         for &h in region {
             // The part outside h is outside the region: keep it.
