@@ -80,6 +80,14 @@ impl Polygon {
         p
     }
 
+    /// No corners, to be clipped into.
+    fn empty() -> Polygon {
+        Polygon {
+            len: 0,
+            corners: [[0.0; 2]; MAX_CORNERS],
+        }
+    }
+
     pub fn corners(&self) -> &[[f64; 2]] {
         &self.corners[..self.len]
     }
@@ -231,8 +239,8 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
 /// `region` holds, into `out`; false when a piece outgrows [`Polygon`].
 fn subtract(pieces: &[Polygon], region: &[HalfPlane], out: &mut Vec<Polygon>) -> bool {
     out.clear();
-    let mut outside = Polygon::unit_square();
-    let mut next = Polygon::unit_square();
+    // Scratch polygons, made only for a piece that must be clipped.
+    let mut scratch: Option<(Polygon, Polygon)> = None;
     for piece in pieces {
         // Wholly outside one half-plane: outside the region, kept whole.
         // Wholly inside every one: hidden. (Either way the clipping below
@@ -259,19 +267,20 @@ fn subtract(pieces: &[Polygon], region: &[HalfPlane], out: &mut Vec<Polygon>) ->
         if all_inside {
             continue;
         }
+        let (outside, next) = scratch.get_or_insert_with(|| (Polygon::empty(), Polygon::empty()));
         let mut inside = *piece;
         for &h in region {
             // The part outside h is outside the region: keep it.
-            if !inside.clip_into(h.complement(), &mut outside) {
+            if !inside.clip_into(h.complement(), outside) {
                 return false;
             }
             if outside.is_solid() {
-                out.push(outside);
+                out.push(*outside);
             }
-            if !inside.clip_into(h, &mut next) {
+            if !inside.clip_into(h, next) {
                 return false;
             }
-            std::mem::swap(&mut inside, &mut next);
+            std::mem::swap(&mut inside, next);
             if !inside.is_solid() {
                 break;
             }
