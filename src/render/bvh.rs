@@ -15,9 +15,53 @@ const SAH_BINS: usize = 16;
 /// the median, which halves the count at every level, so no leaf lies
 /// deeper than MAX_DEPTH + 32 (u32 triangle indices).
 const MAX_DEPTH: usize = 48;
-/// Room for a traversal of the four-wide tree: each level leaves at most
-/// three siblings waiting, and it is no deeper than the binary tree.
-const STACK_SIZE: usize = 3 * (MAX_DEPTH + 32) + 1;
+/// Nodes a traversal keeps waiting in place (each level of the four-wide
+/// tree leaves at most three siblings waiting, so this is about 21
+/// levels); deeper ones spill to the heap. A fixed array for the deepest
+/// possible tree, 3 (MAX_DEPTH + 32) + 1 nodes, would be zeroed (1 KB) for
+/// every shadow ray.
+const STACK_INLINE: usize = 64;
+
+/// The traversal's stack of node indices: [`STACK_INLINE`] in place, the
+/// rest (never, for any tree built here so far) in a vector.
+struct TraversalStack {
+    inline: [u32; STACK_INLINE],
+    top: usize,
+    spill: Vec<u32>,
+}
+
+impl TraversalStack {
+    fn with_root() -> TraversalStack {
+        TraversalStack {
+            inline: [0; STACK_INLINE],
+            top: 1,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, node: u32) {
+        if self.top < STACK_INLINE {
+            self.inline[self.top] = node;
+            self.top += 1;
+        } else {
+            self.spill.push(node);
+        }
+    }
+
+    /// The node pushed last (the spill holds the newest when it holds any).
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(node) = self.spill.pop() {
+            return Some(node);
+        }
+        if self.top == 0 {
+            return None;
+        }
+        self.top -= 1;
+        Some(self.inline[self.top])
+    }
+}
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
@@ -184,11 +228,9 @@ impl Bvh {
         if self.nodes.is_empty() {
             return false;
         }
-        let mut stack = [0u32; STACK_SIZE];
-        let mut top = 1usize;
-        while top > 0 {
-            top -= 1;
-            let node = &self.nodes[stack[top] as usize];
+        let mut stack = TraversalStack::with_root();
+        while let Some(index) = stack.pop() {
+            let node = &self.nodes[index as usize];
             // Slab tests of the four children at once (lanes a compiler
             // can vectorise).
             let mut enters = [false; 4];
@@ -218,9 +260,7 @@ impl Bvh {
                     continue;
                 }
                 if count == 0 {
-                    // In bounds by STACK_SIZE's argument.
-                    stack[top] = child;
-                    top += 1;
+                    stack.push(child);
                     continue;
                 }
                 for k in child..child + count {
@@ -462,6 +502,19 @@ mod tests {
     /// Against every triangle tested in turn: a soup of random triangles
     /// (overlapping boxes, mixed sizes, enough for several levels of the
     /// four-wide tree) and random segments give the same answers.
+    /// The traversal stack is last in, first out across its spill.
+    #[test]
+    fn traversal_stack_spills_in_order() {
+        let mut stack = TraversalStack::with_root();
+        for node in 1..=200u32 {
+            stack.push(node);
+        }
+        for node in (0..=200u32).rev() {
+            assert_eq!(stack.pop(), Some(node));
+        }
+        assert_eq!(stack.pop(), None);
+    }
+
     #[test]
     fn agrees_with_testing_every_triangle() {
         let mut seed = 12345u64;
