@@ -87,103 +87,42 @@ pub struct Bvh {
 impl Bvh {
     /// Build over `triangles` indexing `positions`.
     pub fn build(positions: &[Vec3], triangles: &[[u32; 3]]) -> Bvh {
+        use rayon::prelude::*;
         let n = triangles.len();
-        let mut order: Vec<u32> = (0..n as u32).collect();
-        let tri = |i: u32| triangles[i as usize].map(|v| positions[v as usize]);
-        let centroids: Vec<Vec3> = (0..n as u32)
+        let tri = |i: usize| triangles[i].map(|v| positions[v as usize]);
+        // Per triangle its box and centroid, once: the build reads them
+        // at every level.
+        let boxes: Vec<(Vec3, Vec3)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let [a, b, c] = tri(i);
+                (a.min(b).min(c), a.max(b).max(c))
+            })
+            .collect();
+        let centroids: Vec<Vec3> = (0..n)
+            .into_par_iter()
             .map(|i| {
                 let [a, b, c] = tri(i);
                 (a + b + c) / 3.0
             })
             .collect();
-        let mut nodes = Vec::with_capacity(2 * n / LEAF_SIZE + 1);
-        // Explicit stack of (node index, range) to fill.
-        nodes.push(Node {
-            lo: Vec3::ZERO,
-            hi: Vec3::ZERO,
-            start: 0,
-            count: 0,
-            right: 0,
-        });
-        let mut stack = vec![(0usize, 0usize, n, 0usize)];
-        while let Some((node, start, end, depth)) = stack.pop() {
-            let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-            let (mut clo, mut chi) = (lo, hi);
-            for &i in &order[start..end] {
-                for p in tri(i) {
-                    lo = lo.min(p);
-                    hi = hi.max(p);
-                }
-                clo = clo.min(centroids[i as usize]);
-                chi = chi.max(centroids[i as usize]);
-            }
-            nodes[node].lo = lo;
-            nodes[node].hi = hi;
-            let extent = chi - clo;
-            if end - start <= LEAF_SIZE || extent.max_element() <= 0.0 {
-                nodes[node].start = start as u32;
-                nodes[node].count = (end - start) as u32;
-                continue;
-            }
-            let axis = if extent.x >= extent.y && extent.x >= extent.z {
-                0
-            } else if extent.y >= extent.z {
-                1
-            } else {
-                2
-            };
-            let sah = if depth < MAX_DEPTH {
-                sah_split(
-                    &order[start..end],
-                    &centroids,
-                    &tri,
-                    axis,
-                    clo[axis],
-                    extent[axis],
-                )
-            } else {
-                None
-            };
-            let mid = match sah {
-                Some(bin) => {
-                    // Partition by bin, keeping each side's order stable so
-                    // the build is deterministic.
-                    let scale = SAH_BINS as f32 / extent[axis];
-                    let bin_of = |i: u32| {
-                        (((centroids[i as usize][axis] - clo[axis]) * scale) as usize)
-                            .min(SAH_BINS - 1)
-                    };
-                    let (left, right): (Vec<u32>, Vec<u32>) =
-                        order[start..end].iter().partition(|&&i| bin_of(i) <= bin);
-                    let mid = start + left.len();
-                    order[start..mid].copy_from_slice(&left);
-                    order[mid..end].copy_from_slice(&right);
-                    mid
-                }
-                None => {
-                    let mid = start + (end - start) / 2;
-                    order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-                        centroids[a as usize][axis]
-                            .total_cmp(&centroids[b as usize][axis])
-                            .then(a.cmp(&b))
-                    });
-                    mid
-                }
-            };
-            let left = nodes.len();
-            nodes.push(nodes[node]);
-            let right = nodes.len();
-            nodes.push(nodes[node]);
-            nodes[node].start = left as u32;
-            nodes[node].right = right as u32;
-            nodes[node].count = 0;
-            stack.push((right, mid, end, depth + 1));
-            stack.push((left, start, mid, depth + 1));
-        }
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        let mut scratch = vec![0u32; n];
+        let input = BuildInput {
+            boxes: &boxes,
+            centroids: &centroids,
+        };
+        let (root, below) = build_subtree(&input, &mut order, &mut scratch, 0, 0);
+        // The binary tree in the order a depth-first build allocates it:
+        // the root, then every split's pair of children followed by the
+        // left child's descendants and the right child's.
+        let mut nodes = Vec::with_capacity(1 + below.len());
+        nodes.push(root.shifted(1));
+        nodes.extend(below.iter().map(|node| node.shifted(1)));
         let corners = order
             .iter()
             .map(|&i| {
-                let [a, b, c] = tri(i);
+                let [a, b, c] = tri(i as usize);
                 [a, b - a, c - a]
             })
             .collect();
@@ -278,6 +217,134 @@ impl Bvh {
     }
 }
 
+/// What the build reads of every triangle: its box and its centroid.
+struct BuildInput<'a> {
+    boxes: &'a [(Vec3, Vec3)],
+    centroids: &'a [Vec3],
+}
+
+/// Subtrees of more triangles than this are built on two threads.
+const PARALLEL_BUILD: usize = 4096;
+
+impl Node {
+    /// This node with its child indices moved by `offset` (inner nodes
+    /// only: a leaf's `start` indexes triangles).
+    fn shifted(mut self, offset: usize) -> Node {
+        if self.count == 0 {
+            self.start += offset as u32;
+            self.right += offset as u32;
+        }
+        self
+    }
+}
+
+/// The subtree over `ids` (= order[start..start + ids.len()]), reordering
+/// `ids`: its root, with child indices relative to the start of the
+/// returned list, and the nodes below the root in depth-first allocation
+/// order (the children pair, the left child's descendants, the right
+/// child's). Top-down with the surface area heuristic; the two halves of a
+/// large split are built in parallel, which leaves the result the same.
+fn build_subtree(
+    input: &BuildInput,
+    ids: &mut [u32],
+    scratch: &mut [u32],
+    start: usize,
+    depth: usize,
+) -> (Node, Vec<Node>) {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    let (mut clo, mut chi) = (lo, hi);
+    for &i in ids.iter() {
+        let (blo, bhi) = input.boxes[i as usize];
+        lo = lo.min(blo);
+        hi = hi.max(bhi);
+        clo = clo.min(input.centroids[i as usize]);
+        chi = chi.max(input.centroids[i as usize]);
+    }
+    let leaf = Node {
+        lo,
+        hi,
+        start: start as u32,
+        count: ids.len() as u32,
+        right: 0,
+    };
+    let extent = chi - clo;
+    if ids.len() <= LEAF_SIZE || extent.max_element() <= 0.0 {
+        return (leaf, Vec::new());
+    }
+    let axis = if extent.x >= extent.y && extent.x >= extent.z {
+        0
+    } else if extent.y >= extent.z {
+        1
+    } else {
+        2
+    };
+    let sah = if depth < MAX_DEPTH {
+        sah_split(ids, input, axis, clo[axis], extent[axis])
+    } else {
+        None
+    };
+    let centroids = input.centroids;
+    let mid = match sah {
+        Some(bin) => {
+            // Partition by bin, keeping each side's order stable so the
+            // build is deterministic.
+            let scale = SAH_BINS as f32 / extent[axis];
+            let left_of = |i: u32| {
+                let b = ((centroids[i as usize][axis] - clo[axis]) * scale) as usize;
+                b.min(SAH_BINS - 1) <= bin
+            };
+            let lefts = ids.iter().filter(|&&i| left_of(i)).count();
+            let (mut l, mut r) = (0, lefts);
+            for &i in ids.iter() {
+                if left_of(i) {
+                    scratch[l] = i;
+                    l += 1;
+                } else {
+                    scratch[r] = i;
+                    r += 1;
+                }
+            }
+            ids.copy_from_slice(&scratch[..ids.len()]);
+            lefts
+        }
+        None => {
+            let mid = ids.len() / 2;
+            ids.select_nth_unstable_by(mid, |&a, &b| {
+                centroids[a as usize][axis]
+                    .total_cmp(&centroids[b as usize][axis])
+                    .then(a.cmp(&b))
+            });
+            mid
+        }
+    };
+    let parallel = mid.min(ids.len() - mid) > PARALLEL_BUILD;
+    let (left_ids, right_ids) = ids.split_at_mut(mid);
+    let (left_scratch, right_scratch) = scratch.split_at_mut(mid);
+    let mut build_left = move || build_subtree(input, left_ids, left_scratch, start, depth + 1);
+    let mut build_right =
+        move || build_subtree(input, right_ids, right_scratch, start + mid, depth + 1);
+    let ((left, below_left), (right, below_right)) = if parallel {
+        rayon::join(build_left, build_right)
+    } else {
+        (build_left(), build_right())
+    };
+    // This list: [left, right, below the left…, below the right…].
+    let left_base = 2;
+    let right_base = 2 + below_left.len();
+    let mut below = Vec::with_capacity(2 + below_left.len() + below_right.len());
+    below.push(left.shifted(left_base));
+    below.push(right.shifted(right_base));
+    below.extend(below_left.iter().map(|node| node.shifted(left_base)));
+    below.extend(below_right.iter().map(|node| node.shifted(right_base)));
+    let inner = Node {
+        start: 0,
+        count: 0,
+        right: 1,
+        ..leaf
+    };
+    (inner, below)
+}
+
 /// The `child` of an unused lane of a [`Node4`].
 const NO_CHILD: u32 = u32::MAX;
 
@@ -285,7 +352,7 @@ const NO_CHILD: u32 = u32::MAX;
 /// lane, and per lane either an inner node (`count` 0, `child` its index)
 /// or a leaf (`count` triangles from `child` in `order`). Unused lanes
 /// have `child` NO_CHILD.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Node4 {
     lo: [[f32; 4]; 3],
     hi: [[f32; 4]; 3],
@@ -370,14 +437,7 @@ fn half_area(lo: Vec3, hi: Vec3) -> f32 {
 /// The SAH's best split of `ids` along `axis`: the last bin of the left
 /// side, or None when every split costs more than a leaf (or puts every
 /// triangle on one side).
-fn sah_split(
-    ids: &[u32],
-    centroids: &[Vec3],
-    tri: &impl Fn(u32) -> [Vec3; 3],
-    axis: usize,
-    lo: f32,
-    extent: f32,
-) -> Option<usize> {
+fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32) -> Option<usize> {
     let scale = SAH_BINS as f32 / extent;
     let empty = (
         Vec3::splat(f32::INFINITY),
@@ -386,11 +446,10 @@ fn sah_split(
     );
     let mut bins = [empty; SAH_BINS];
     for &i in ids {
-        let b = (((centroids[i as usize][axis] - lo) * scale) as usize).min(SAH_BINS - 1);
-        for p in tri(i) {
-            bins[b].0 = bins[b].0.min(p);
-            bins[b].1 = bins[b].1.max(p);
-        }
+        let b = (((input.centroids[i as usize][axis] - lo) * scale) as usize).min(SAH_BINS - 1);
+        let (blo, bhi) = input.boxes[i as usize];
+        bins[b].0 = bins[b].0.min(blo);
+        bins[b].1 = bins[b].1.max(bhi);
         bins[b].2 += 1;
     }
     // Sweeps from the left and the right: area × count of each side.
@@ -502,6 +561,40 @@ mod tests {
     /// Against every triangle tested in turn: a soup of random triangles
     /// (overlapping boxes, mixed sizes, enough for several levels of the
     /// four-wide tree) and random segments give the same answers.
+    /// The build splits large subtrees over threads: on one thread and on
+    /// two it gives the same tree, node for node, over a soup big enough
+    /// to split in parallel several levels down.
+    #[test]
+    fn build_is_the_same_on_any_thread_count() {
+        let mut seed = 99u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut positions = Vec::new();
+        let mut triangles = Vec::new();
+        for t in 0..40_000u32 {
+            let c = Vec3::new(rnd(), rnd(), rnd()) * 10.0;
+            for _ in 0..3 {
+                positions.push(c + Vec3::new(rnd(), rnd(), rnd()) * 0.1);
+            }
+            triangles.push([3 * t, 3 * t + 1, 3 * t + 2]);
+        }
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| Bvh::build(&positions, &triangles))
+        };
+        let (one, two) = (on(1), on(2));
+        assert!(one.nodes.len() > 2_000, "{} nodes", one.nodes.len());
+        assert!(one.nodes == two.nodes, "the collapsed nodes differ");
+        assert_eq!(one.order, two.order);
+    }
+
     /// The traversal stack is last in, first out across its spill.
     #[test]
     fn traversal_stack_spills_in_order() {
