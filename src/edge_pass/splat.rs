@@ -434,12 +434,11 @@ pub(super) fn visible_beside(
     if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
         return false;
     }
-    let k = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
-    let tri = faces.sample_tri[k];
+    let (tri, seen) = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
     if tri == u32::MAX || own.iter().any(|&(t, _)| t == tri) {
         return true;
     }
-    let seen = faces.sample_depth[k] as f64;
+    let seen = seen as f64;
     if seen >= depth * (1.0 - 1e-6) {
         return true;
     }

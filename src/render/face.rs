@@ -67,17 +67,31 @@ pub struct FaceBuffers {
     pub normal: Vec<[f32; 3]>,
     /// 1 + the triangle covering most of the pixel's samples; 0 for none.
     pub face_id: Vec<u32>,
-    /// Per base sample (pixel-major): the visible triangle or `u32::MAX`.
+    /// Per pixel, which of the pixels holding their base samples it is
+    /// (its samples start at that number × base² in `sample_tri` and
+    /// `sample_depth`), or `u32::MAX` for a pixel where no sample sees
+    /// anything (often most of a frame: only the pixels with geometry
+    /// hold their samples).
+    pub samples_at: Vec<u32>,
+    /// Per base sample of the pixels that hold them (pixel-major): the
+    /// visible triangle or `u32::MAX`.
     pub sample_tri: Vec<u32>,
-    /// Per base sample: camera depth of the visible surface (∞ for none).
+    /// Per base sample held: camera depth of the visible surface (∞ for
+    /// none).
     pub sample_depth: Vec<f32>,
     /// Pixels that were refined.
     pub refined_pixels: usize,
 }
 
 impl FaceBuffers {
-    /// The base sample of pixel (px, py) nearest to image position (x, y).
-    pub fn nearest_sample(&self, px: usize, py: usize, x: f64, y: f64) -> usize {
+    /// The base sample of pixel (px, py) nearest to image position (x, y):
+    /// the triangle it sees (`u32::MAX` for none) and that surface's camera
+    /// depth (∞ for none).
+    pub fn nearest_sample(&self, px: usize, py: usize, x: f64, y: f64) -> (u32, f32) {
+        let first = self.samples_at[py * self.width + px];
+        if first == u32::MAX {
+            return (u32::MAX, f32::INFINITY);
+        }
         let n = self.base;
         let fx = ((x - px as f64) * n as f64)
             .floor()
@@ -85,7 +99,8 @@ impl FaceBuffers {
         let fy = ((y - py as f64) * n as f64)
             .floor()
             .clamp(0.0, (n - 1) as f64) as usize;
-        (py * self.width + px) * n * n + fy * n + fx
+        let k = first as usize * n * n + fy * n + fx;
+        (self.sample_tri[k], self.sample_depth[k])
     }
 }
 
@@ -1043,26 +1058,28 @@ pub fn render_faces(
         depth: vec![0.0; width * height],
         normal: vec![[0.0; 3]; width * height],
         face_id: vec![0; width * height],
-        sample_tri: vec![0; width * height * ns],
-        sample_depth: vec![0.0; width * height * ns],
+        samples_at: vec![u32::MAX; width * height],
+        sample_tri: Vec::new(),
+        sample_depth: Vec::new(),
         refined_pixels: 0,
     };
-    let refined = out
+    // Per row of tiles: its pixels that hold samples get their number
+    // within the row (in the order its tiles finish), and the row's
+    // samples come back in that order.
+    let per_row: Vec<(usize, Vec<u32>, Vec<f32>)> = out
         .radiance
         .par_chunks_mut(rows)
         .zip(out.coverage.par_chunks_mut(rows))
         .zip(out.depth.par_chunks_mut(rows))
         .zip(out.normal.par_chunks_mut(rows))
         .zip(out.face_id.par_chunks_mut(rows))
-        .zip(out.sample_tri.par_chunks_mut(rows * ns))
-        .zip(out.sample_depth.par_chunks_mut(rows * ns))
+        .zip(out.samples_at.par_chunks_mut(rows))
         .enumerate()
         .map(
-            |(
-                ty,
-                ((((((radiance, coverage), depth), normal), face_id), sample_tri), sample_depth),
-            )| {
+            |(ty, (((((radiance, coverage), depth), normal), face_id), samples_at))| {
                 let mut refined = 0;
+                let (mut tris, mut depths) = (Vec::new(), Vec::new());
+                let mut held = 0u32;
                 for tx in 0..tiles_x {
                     let t = &render_tile(ty * tiles_x + tx);
                     refined += t.refined;
@@ -1076,17 +1093,45 @@ pub fn render_faces(
                             depth[g] = t.depth[l];
                             normal[g] = t.normal[l];
                             face_id[g] = t.face_id[l];
-                            sample_tri[g * ns..(g + 1) * ns]
-                                .copy_from_slice(&t.sample_tri[l * ns..(l + 1) * ns]);
-                            sample_depth[g * ns..(g + 1) * ns]
-                                .copy_from_slice(&t.sample_depth[l * ns..(l + 1) * ns]);
+                            // The samples, only where one sees a triangle.
+                            let samples = &t.sample_tri[l * ns..(l + 1) * ns];
+                            if samples.iter().any(|&id| id != u32::MAX) {
+                                samples_at[g] = held;
+                                held += 1;
+                                tris.extend_from_slice(samples);
+                                depths.extend_from_slice(&t.sample_depth[l * ns..(l + 1) * ns]);
+                            }
                         }
                     }
                 }
-                refined
+                (refined, tris, depths)
             },
         )
-        .sum();
+        .collect();
+    // Number the held pixels across the frame: each row's after the rows
+    // above it.
+    let mut first_of_row = Vec::with_capacity(per_row.len());
+    let mut held = 0usize;
+    for (_, tris, _) in &per_row {
+        first_of_row.push(held as u32);
+        held += tris.len() / ns;
+    }
+    out.samples_at
+        .par_chunks_mut(rows)
+        .zip(&first_of_row)
+        .for_each(|(row, &first)| {
+            for at in row.iter_mut().filter(|at| **at != u32::MAX) {
+                *at += first;
+            }
+        });
+    out.sample_tri = Vec::with_capacity(held * ns);
+    out.sample_depth = Vec::with_capacity(held * ns);
+    let mut refined = 0;
+    for (r, tris, depths) in per_row {
+        refined += r;
+        out.sample_tri.extend_from_slice(&tris);
+        out.sample_depth.extend_from_slice(&depths);
+    }
     out.refined_pixels = refined;
     out
 }
