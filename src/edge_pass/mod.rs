@@ -1,13 +1,15 @@
 //! The edge pass: fillet highlights as a luminous wireframe. The φ-integral
 //! of a fillet's response (`response`, with the paper's cos^k lobe in
 //! closed form in `blinn` and the reference lobe integral in `integral`),
-//! drawn per slice and pixel (`splat`), the rolling-ball corner patches
+//! with the BSDF's cosines at each fillet point (`cosines`), drawn per
+//! slice and pixel (`splat`), the rolling-ball corner patches
 //! (`corner`), and the brute-force surface integral the tests hold them to
 //! (`brute`).
 
 pub mod blinn;
 pub mod brute;
 pub mod corner;
+pub mod cosines;
 pub mod integral;
 pub mod response;
 pub mod splat;

@@ -24,6 +24,7 @@ use std::sync::OnceLock;
 use glam::DVec3;
 
 use super::blinn::cos_power_integral;
+use super::cosines::Cosines;
 use super::integral::{visible_range, Sweep};
 use super::trig::sin_cos;
 use crate::shade::ggx;
@@ -237,13 +238,17 @@ pub fn slice_responses(
     v: DVec3,
     material: &Prepared,
 ) -> Vec<SliceResponse> {
-    slice_responses_along(u, w, bounds, l, v, material, &|_, _| (l, v))
+    let h = (l + v).normalize();
+    slice_responses_along(u, w, bounds, l, v, material, &|_, (sin, cos)| {
+        Cosines::of(cos * u + sin * w, l, v, h)
+    })
 }
 
 /// [`slice_responses`] with the light and view directions taken at each
-/// point of the sweep: `directions(φ, N(φ))` gives them at the fillet
-/// point of normal N(φ) (a light or viewer at distance d turns them by r/d per
-/// radian of φ, and near grazing Q changes by about 12× a direction's
+/// point of the sweep: `cosines(φ, (sin φ, cos φ))` gives the BSDF's
+/// cosines at the fillet point of normal N(φ), its own light and view
+/// directions there (a light or viewer at distance d turns them by r/d
+/// per radian of φ, and near grazing Q changes by about 12× a direction's
 /// change, so a fillet some pixels wide needs them point by point). `l`
 /// and `v`, the directions at the sweep's middle, place the quadrature's
 /// cuts and the visible range. The cos^k lobe's closed form takes `l` and
@@ -255,7 +260,7 @@ pub fn slice_responses_along(
     l: DVec3,
     v: DVec3,
     material: &Prepared,
-    directions: &impl Fn(f64, DVec3) -> (DVec3, DVec3),
+    cosines: &impl Fn(f64, (f64, f64)) -> Cosines,
 ) -> Vec<SliceResponse> {
     let model = material.model();
     let mut out = vec![SliceResponse::default(); bounds.len().saturating_sub(1)];
@@ -329,10 +334,8 @@ pub fn slice_responses_along(
 
     let specular_closed_form = matches!(model, Model::Blinn { .. });
     let integrand = |phi: f64| -> ([f64; 3], [f64; 3]) {
-        let (sin, cos) = sin_cos(phi);
-        let n = cos * u + sin * w;
-        let (l, v) = directions(phi, n);
-        let (nl, nv) = (n.dot(l), n.dot(v));
+        let c = cosines(phi, sin_cos(phi));
+        let (nl, nv) = (c.nl, c.nv);
         if nl <= 0.0 || nv <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
         }
@@ -342,8 +345,7 @@ pub fn slice_responses_along(
         let (nh, hl) = if specular_closed_form {
             (-1.0, hl)
         } else {
-            let h = (l + v).normalize();
-            (n.dot(h), h.dot(l))
+            (c.nh, c.hl)
         };
         let (d, s) = setup.eval_cos_split(nl, nv, nh, hl);
         (d.map(|x| x * nv), s.map(|x| x * nv))

@@ -705,19 +705,25 @@ fn draw_edge(
                 let Some(inc_g) = light.incident(xg) else {
                     continue;
                 };
-                // The fillet's axis point at t, once per call: the closure
-                // runs at every quadrature node.
-                let base_t = base(t);
-                let directions = |phi_s: f64, n_s: DVec3| {
-                    // With flat faces the shading sweep is the geometric one.
-                    let n = if flat {
-                        n_s
+                // The cosines at each quadrature node's own fillet point
+                // X = B(t) + sign r G, G the geometric normal (with flat
+                // faces the shading sweep is the geometric one).
+                let fillet = super::cosines::FilletCosines::new(
+                    light.toward(),
+                    cam.toward(),
+                    base(t),
+                    sign * e.radius,
+                    (su, sw),
+                    (e.u, e.w),
+                    flat,
+                );
+                let cosines = |phi_s: f64, shading: (f64, f64)| {
+                    let geometric = if flat {
+                        shading
                     } else {
-                        normal(to_geometric(phi_s))
+                        super::trig::sin_cos(to_geometric(phi_s))
                     };
-                    let x = base_t + sign * e.radius * n;
-                    let l = light.direction_from(x).unwrap_or(inc_g.to_light);
-                    (l, cam.view_direction(x))
+                    fillet.at(shading, geometric)
                 };
                 let q = super::response::slice_responses_along(
                     su,
@@ -726,7 +732,7 @@ fn draw_edge(
                     inc_g.to_light,
                     vg,
                     material,
-                    &directions,
+                    &cosines,
                 );
                 for (s, q) in (g..g_end).zip(&q) {
                     let Some((x, k)) = out.frame[s] else {

@@ -112,6 +112,15 @@ impl Camera {
         }
     }
 
+    /// Where the viewer is, as [`Camera::view_direction`] sees it: the
+    /// eye, or the fixed direction of an orthographic view.
+    pub fn toward(&self) -> Toward {
+        match self.projection {
+            Projection::Perspective { .. } => Toward::Point(self.eye),
+            Projection::Orthographic { .. } => Toward::Parallel(self.back),
+        }
+    }
+
     /// Unit direction from world point `p` towards the viewer.
     pub fn view_direction(&self, p: DVec3) -> DVec3 {
         match self.projection {
@@ -159,6 +168,14 @@ impl Camera {
     }
 }
 
+/// Where directions towards a light or the viewer point: at a position
+/// (seen along P − x from x), or along one unit direction from everywhere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Toward {
+    Point(DVec3),
+    Parallel(DVec3),
+}
+
 /// A light, in Cycles' units.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Light {
@@ -204,11 +221,19 @@ impl Light {
     /// The unit direction from `p` towards the light (the sun's is the
     /// same everywhere), without the irradiance [`Light::incident`] adds.
     pub fn direction_from(&self, p: DVec3) -> Option<DVec3> {
+        match self.toward() {
+            Toward::Point(position) => (position - p).try_normalize(),
+            Toward::Parallel(direction) => Some(direction),
+        }
+    }
+
+    /// Where [`Light::direction_from`] points.
+    pub fn toward(&self) -> Toward {
         match self {
             Light::Point { position, .. } | Light::Spot { position, .. } => {
-                (*position - p).try_normalize()
+                Toward::Point(*position)
             }
-            Light::Sun { direction, .. } => Some(-*direction),
+            Light::Sun { direction, .. } => Toward::Parallel(-*direction),
         }
     }
 
