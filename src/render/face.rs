@@ -4,9 +4,9 @@
 //! - Coverage: n × n samples per pixel, one per stratum of the pixel
 //!   square, each jittered by a fixed hash of (pixel, sample), so the mean
 //!   over them estimates the box filter of width 1 (Cycles' BOX filter).
-//! - Pixels crossed by a shadow boundary of any light (their samples
-//!   disagree on which lights they see) are rasterised and shaded again at
-//!   m × m samples.
+//! - Pixels crossed by a shadow boundary of any light (samples in front of
+//!   it disagree on whether they see it) are rasterised and shaded again
+//!   at m × m samples.
 //! - Pixels crossed by a geometry edge (their samples disagree on the
 //!   triangle, or a front-facing triangle overlaps the pixel without
 //!   winning a sample) get m × m coverage samples, each taking its
@@ -360,6 +360,10 @@ struct Shaded {
     rgb: [f64; 3],
     /// Bit i set when light i reaches the point (first 64 lights).
     lit: u64,
+    /// Bit i set when light i would reach the point but for shadows: it
+    /// lies in front of the shading normal, or it sends nothing here (a
+    /// spot light's cone ends here as sharply as a shadow may).
+    facing: u64,
     normal: DVec3,
 }
 
@@ -487,10 +491,12 @@ fn shade_lit(
     let nv = n.dot(view);
     let setup = prepared[m].setup(nv);
     let mut rgb = material.emission;
-    let mut lit = 0u64;
+    let (mut lit, mut facing) = (0u64, 0u64);
+    let bit = |i: usize| if i < 64 { 1u64 << i } else { 0 };
     let eps = 1e-6 * scene.extent + 1e-7 * hit.abs().max_element();
     for (i, light) in scene.lights.iter().enumerate() {
         let Some(inc) = light.incident(hit) else {
+            facing |= bit(i);
             continue;
         };
         let l = inc.to_light;
@@ -498,6 +504,7 @@ fn shade_lit(
         if nl <= 0.0 {
             continue;
         }
+        facing |= bit(i);
         let side = if ng.dot(l) >= 0.0 { 1.0 } else { -1.0 };
         let origin = hit + ng * (side * eps);
         let reach = if inc.distance.is_finite() {
@@ -529,8 +536,23 @@ fn shade_lit(
     Shaded {
         rgb,
         lit,
+        facing,
         normal: n,
     }
+}
+
+/// Whether a shadow boundary may cross the pixel: of the samples that a
+/// light would reach but for shadows, some see it and some do not.
+/// Samples that disagree only because a light lies behind one of them (a
+/// triangle turned away from it) need no finer samples: each triangle's
+/// mean over its own samples, times its exact area, already holds that.
+fn shadow_boundary(shaded: &[ShadedSample]) -> bool {
+    let (mut seen, mut hidden) = (0u64, 0u64);
+    for (s, _, _) in shaded.iter().flatten() {
+        seen |= s.lit;
+        hidden |= s.facing & !s.lit;
+    }
+    seen & hidden != 0
 }
 
 /// Relative spread of one triangle's shading over a pixel's base samples
@@ -909,7 +931,7 @@ pub fn render_faces(
                 let mut shaded = shade_set(base, n0, KnownLights::NONE);
                 let mut n = n0;
                 let agreed = KnownLights::agreed(&shaded);
-                let shadow_mixed = agreed.known != u64::MAX;
+                let shadow_mixed = shadow_boundary(&shaded);
                 let steep_pixel = steep(&shaded);
                 if (mixed || shadow_mixed || steep_pixel) && n1 > n0 {
                     // Exact coverage where it can be solved: each
@@ -968,6 +990,7 @@ pub fn render_faces(
                                 Shaded {
                                     rgb: s.rgb,
                                     lit: s.lit,
+                                    facing: s.facing,
                                     normal: s.normal,
                                 },
                                 1,
