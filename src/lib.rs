@@ -22,6 +22,8 @@ pub mod parts;
 pub mod render;
 pub mod shade;
 pub mod stored;
+#[cfg(test)]
+mod test_rng;
 pub mod weld;
 pub mod write;
 

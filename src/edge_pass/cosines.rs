@@ -225,13 +225,8 @@ mod tests {
     /// within 1e-12 (round-off of terms of size 1).
     #[test]
     fn cosines_match_the_vectors_at_the_fillet_point() {
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::XorShift::new(7);
+        let mut rnd = move || rng.unit();
         let mut unit = || {
             DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5)
                 .try_normalize()

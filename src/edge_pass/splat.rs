@@ -1231,13 +1231,8 @@ mod tests {
             ([4.2, 30000.0], [6.7, -2.5]),
         ];
         // A fixed pseudo-random spread of short and long segments.
-        let mut x = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::XorShift::new(0x2545_F491_4F6C_DD1D);
+        let mut next = || rng.unit();
         for _ in 0..2000 {
             let a = [12.0 * next() - 1.0, 12.0 * next() - 1.0];
             let reach = if next() < 0.5 { 0.6 } else { 8.0 };

@@ -558,21 +558,13 @@ mod tests {
         assert!(!bvh.occluded(DVec3::new(0.38, 0.48, 0.0), up, 10.0, &[]));
     }
 
-    /// Against every triangle tested in turn: a soup of random triangles
-    /// (overlapping boxes, mixed sizes, enough for several levels of the
-    /// four-wide tree) and random segments give the same answers.
     /// The build splits large subtrees over threads: on one thread and on
     /// two it gives the same tree, node for node, over a soup big enough
     /// to split in parallel several levels down.
     #[test]
     fn build_is_the_same_on_any_thread_count() {
-        let mut seed = 99u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::test_rng::XorShift::new(99);
+        let mut rnd = move || rng.unit_f32();
         let mut positions = Vec::new();
         let mut triangles = Vec::new();
         for t in 0..40_000u32 {
@@ -608,6 +600,9 @@ mod tests {
         assert_eq!(stack.pop(), None);
     }
 
+    /// Against every triangle tested in turn: a soup of random triangles
+    /// (overlapping boxes, mixed sizes, enough for several levels of the
+    /// four-wide tree) and random segments give the same answers.
     #[test]
     fn agrees_with_testing_every_triangle() {
         let mut seed = 12345u64;

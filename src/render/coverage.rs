@@ -387,13 +387,8 @@ mod tests {
         // Deterministic pseudo-random triangles at random (tilted) depths:
         // the exact areas against a 1024² midpoint raster, whose error per
         // edge crossing is below 1/1024 of the pixel.
-        let mut state = 0x9e3779b97f4a7c15u64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::XorShift::new(0x9e3779b97f4a7c15);
+        let mut rnd = move || rng.unit();
         for _ in 0..40 {
             let mut tris = Vec::new();
             for id in 0..4 {

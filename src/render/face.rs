@@ -985,16 +985,7 @@ pub fn render_faces(
                                 t.1.normal += s.normal;
                                 t.2 += 1;
                             }
-                            None => by_triangle.push((
-                                *id,
-                                Shaded {
-                                    rgb: s.rgb,
-                                    lit: s.lit,
-                                    facing: s.facing,
-                                    normal: s.normal,
-                                },
-                                1,
-                            )),
+                            None => by_triangle.push((*id, s.clone(), 1)),
                         }
                     }
                     for t in &mut by_triangle {
@@ -1069,7 +1060,8 @@ pub fn render_faces(
     // Each row of tiles is one task, which renders its tiles in turn and
     // copies each into the frame as it finishes (every pixel belongs to
     // exactly one tile), so that no more than one tile per thread is held
-    // apart from the frame.
+    // apart from the frame; the samples of its pixels with geometry go to
+    // the row's own list, the lists joined in row order at the end.
     let ns = n0 * n0;
     let rows = TILE * width;
     let mut out = FaceBuffers {
