@@ -61,17 +61,12 @@ impl Across {
 enum Source {
     /// D = P − B: D·D, and D across the shading and the geometric frame.
     Point {
-        d: DVec3,
         dd: f64,
         shading: Across,
         geometric: Across,
     },
     /// The fixed unit direction, across both frames.
-    Parallel {
-        dir: DVec3,
-        shading: Across,
-        geometric: Across,
-    },
+    Parallel { shading: Across, geometric: Across },
 }
 
 /// A source's direction at the fillet point: N·X, 1/|D − s G| (1 for a
@@ -113,31 +108,27 @@ impl FilletCosines {
         (gu, gw): (DVec3, DVec3),
         same: bool,
     ) -> FilletCosines {
-        let source = |t: Toward| match t {
-            Toward::Point(p) => {
-                let d = p - axis;
-                Source::Point {
-                    d,
-                    dd: d.length_squared(),
-                    shading: Across::new(su, sw, d),
-                    geometric: Across::new(gu, gw, d),
-                }
-            }
-            Toward::Parallel(dir) => Source::Parallel {
-                dir,
-                shading: Across::new(su, sw, dir),
-                geometric: Across::new(gu, gw, dir),
-            },
+        // D = P − B for a point source, the direction for a parallel one.
+        let vector = |t: Toward| match t {
+            Toward::Point(p) => p - axis,
+            Toward::Parallel(dir) => dir,
         };
-        let (light, view) = (source(light), source(view));
-        let vector = |s: &Source| match s {
-            Source::Point { d, .. } => *d,
-            Source::Parallel { dir, .. } => *dir,
+        let source = |t: Toward| {
+            let d = vector(t);
+            let (shading, geometric) = (Across::new(su, sw, d), Across::new(gu, gw, d));
+            match t {
+                Toward::Point(_) => Source::Point {
+                    dd: d.length_squared(),
+                    shading,
+                    geometric,
+                },
+                Toward::Parallel(_) => Source::Parallel { shading, geometric },
+            }
         };
         FilletCosines {
-            light,
-            view,
-            d_dot: vector(&light).dot(vector(&view)),
+            light: source(light),
+            view: source(view),
+            d_dot: vector(light).dot(vector(view)),
             offset,
             cross: [su.dot(gu), su.dot(gw), sw.dot(gu), sw.dot(gw)],
             same,
