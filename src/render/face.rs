@@ -6,7 +6,9 @@
 //!   over them estimates the box filter of width 1 (Cycles' BOX filter).
 //! - Pixels crossed by a shadow boundary of any light (samples in front of
 //!   it disagree on whether they see it) are rasterised and shaded again
-//!   at m × m samples.
+//!   at m × m samples. In each 2 × 2 block of them the first sample
+//!   traces every shadow ray; the other three trace only the lights on
+//!   which the first samples of that block and its neighbours disagree.
 //! - Pixels crossed by a geometry edge (their samples disagree on the
 //!   triangle, or a front-facing triangle overlaps the pixel without
 //!   winning a sample) get m × m coverage samples, each taking its
@@ -426,6 +428,105 @@ fn shade_samples(
         .collect()
 }
 
+/// [`shade_samples`] for a fine n × n set (n even), tracing fewer shadow
+/// rays where a light's visibility is plain from its neighbours. The set
+/// is read as (n/2) × (n/2) blocks of 2 × 2 samples. Each block's first
+/// sample is shaded in full. The other three take a light's visibility
+/// from it without a ray when they see the same triangle and the block's
+/// and its eight neighbour blocks' first samples all agree on that light
+/// (all reached, or all in front of it and shadowed): a shadow boundary
+/// that crosses the block puts a disagreeing first sample beside it, so
+/// the rays go where the boundary is. Every sample is still shaded at its
+/// own position; only its shadow rays are spared.
+#[allow(clippy::too_many_arguments)]
+fn shade_fine(
+    scene: &Scene,
+    bvh: &Bvh,
+    prepared: &[Prepared],
+    samples: &[(u32, f64)],
+    px: usize,
+    py: usize,
+    n: usize,
+    known: KnownLights,
+) -> Vec<ShadedSample> {
+    if n % 2 != 0 || n < 4 || scene.lights.is_empty() {
+        return shade_samples(scene, bvh, prepared, samples, px, py, n, known);
+    }
+    let blocks = n / 2;
+    // A block's first sample: its top-left one, but in the last column
+    // (row) of blocks its right (bottom) one, so that the first samples
+    // reach the grid's every side and each other sample lies between them.
+    let offset = |b: usize| usize::from(b + 1 == blocks);
+    let first = |bi: usize, bj: usize| (2 * bj + offset(bj)) * n + 2 * bi + offset(bi);
+    // The block's three others.
+    let others = |bi: usize, bj: usize| {
+        let k = first(bi, bj);
+        [(0, 0), (1, 0), (0, 1), (1, 1)]
+            .map(|(i, j)| (2 * bj + j) * n + 2 * bi + i)
+            .into_iter()
+            .filter(move |&o| o != k)
+    };
+    let mut out: Vec<ShadedSample> = vec![None; n * n];
+    let shade_at = |k: usize, known: KnownLights| -> ShadedSample {
+        let (id, key) = samples[k];
+        (id != u32::MAX).then(|| {
+            let (x, y) = sample_position(px, py, k, n);
+            (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
+        })
+    };
+    for bj in 0..blocks {
+        for bi in 0..blocks {
+            let k = first(bi, bj);
+            out[k] = shade_at(k, known);
+        }
+    }
+    let traced = if scene.lights.len() >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << scene.lights.len()) - 1
+    } & !known.known;
+    for bj in 0..blocks {
+        for bi in 0..blocks {
+            let Some((own, own_id, _)) = &out[first(bi, bj)] else {
+                // Nothing seen at the first sample: the others alone.
+                for k in others(bi, bj) {
+                    out[k] = shade_at(k, known);
+                }
+                continue;
+            };
+            // Lights every neighbouring first sample agrees on with this
+            // one: all reached, or all in front of it and shadowed.
+            let (mut all_lit, mut all_dark) = (own.lit, own.facing & !own.lit);
+            for nj in bj.saturating_sub(1)..(bj + 2).min(blocks) {
+                for ni in bi.saturating_sub(1)..(bi + 2).min(blocks) {
+                    match &out[first(ni, nj)] {
+                        Some((s, _, _)) => {
+                            all_lit &= s.lit;
+                            all_dark &= s.facing & !s.lit;
+                        }
+                        None => (all_lit, all_dark) = (0, 0),
+                    }
+                }
+            }
+            let agreed = (all_lit | all_dark) & traced;
+            let (own_id, own_lit) = (*own_id, own.lit);
+            for k in others(bi, bj) {
+                let same = samples[k].0 == own_id;
+                let k_known = if same {
+                    KnownLights {
+                        lit: (known.lit & known.known) | (own_lit & agreed),
+                        known: known.known | agreed,
+                    }
+                } else {
+                    known
+                };
+                out[k] = shade_at(k, k_known);
+            }
+        }
+    }
+    out
+}
+
 /// Lights (by index modulo this) that keep their own last occluder.
 const SHADOW_CACHE_LIGHTS: usize = 16;
 
@@ -635,8 +736,8 @@ fn exact_pixel(
     let samples: &[ShadedSample] = match base {
         Some(b) => b,
         None => {
-            let (raster, _) = raster_pixel(screen, bin, px, py, n1);
-            fine = shade_samples(scene, bvh, prepared, &raster, px, py, n1, known);
+            let raster = raster_pixel(screen, bin, px, py, n1);
+            fine = shade_fine(scene, bvh, prepared, &raster, px, py, n1, known);
             &fine
         }
     };
@@ -732,32 +833,25 @@ fn exact_pixel(
 }
 
 /// Rasterise `tris` (indices into `screen`) at the n × n samples of pixel
-/// (px, py): the visible triangle and depth key of each sample, and
-/// whether some triangle overlaps the pixel without winning any sample
-/// (a sliver the samples missed, or one hidden at every sample).
+/// (px, py): the visible triangle and depth key of each sample.
 fn raster_pixel(
     screen: &[ScreenTri],
     tris: &[u32],
     px: usize,
     py: usize,
     n: usize,
-) -> (Vec<(u32, f64)>, bool) {
+) -> Vec<(u32, f64)> {
     let mut out = vec![(u32::MAX, f64::NEG_INFINITY); n * n];
     let (pxi, pyi) = (px as i64, py as i64);
-    let mut overlapping: Vec<u32> = Vec::new();
     let positions: Vec<(f64, f64)> = (0..n * n).map(|k| sample_position(px, py, k, n)).collect();
     for &t in tris {
         let st = &screen[t as usize];
         if pxi < st.bbox[0] || pxi > st.bbox[2] || pyi < st.bbox[1] || pyi > st.bbox[3] {
             continue;
         }
-        if st.front && st.overlaps_pixel(px as f64, py as f64) {
-            overlapping.push(st.id);
-        }
         st.rasterise(px, py, n, &positions, &mut out);
     }
-    let missed = overlapping.iter().any(|id| !out.iter().any(|s| s.0 == *id));
-    (out, missed)
+    out
 }
 
 /// One tile's base raster, triangle by triangle: per pixel the n × n
@@ -965,8 +1059,8 @@ pub fn render_faces(
                 }
                 if shadow_mixed && n1 > n0 {
                     // A shadow boundary: shade every fine sample.
-                    let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
-                    shaded = shade_set(&fine, n1, agreed);
+                    let fine = raster_pixel(&screen, bin, px, py, n1);
+                    shaded = shade_fine(scene, bvh, prepared, &fine, px, py, n1, agreed);
                     n = n1;
                     r.refined += 1;
                 } else if mixed && n1 > n0 {
@@ -974,7 +1068,7 @@ pub fn render_faces(
                     // taking its triangle's mean shading over the base
                     // samples (or, for a triangle no base sample saw,
                     // its shading at its first fine sample).
-                    let (fine, _) = raster_pixel(&screen, bin, px, py, n1);
+                    let fine = raster_pixel(&screen, bin, px, py, n1);
                     let mut by_triangle: Vec<(u32, Shaded, usize)> = Vec::new();
                     for (s, id, _) in shaded.iter().flatten() {
                         match by_triangle.iter_mut().find(|t| t.0 == *id) {
@@ -1149,4 +1243,97 @@ pub fn render_faces(
     }
     out.refined_pixels = refined;
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `shade_fine` spares shadow rays only where neighbours agree: on a
+    /// sun's straight shadow edges (the L-bracket's), at every pixel the
+    /// base samples flag as a shadow boundary, it must find the same lit
+    /// lights as shading every fine sample in full at all but a few
+    /// samples (a boundary that only clips a block's corner between first
+    /// samples), and the same pixel mean to within those. (It finds them
+    /// at every sample here; first samples only at the blocks' top-left
+    /// corners missed 35 of 13,663, next to the pixels' bottom side.)
+    #[test]
+    fn fine_shading_spares_rays_not_shadows() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fixtures/comparison/l_bracket_sun.glb");
+        let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
+        let scene = super::super::scene::build(
+            &loaded,
+            None,
+            &super::super::scene::CameraChoice::First,
+            160,
+            120,
+        )
+        .expect("scene builds");
+        let bvh = Bvh::build(&scene.positions, &scene.triangles);
+        let prepared: Vec<Prepared> = scene
+            .materials
+            .iter()
+            .map(|m| m.prepare(crate::shade::principled::Model::Principled))
+            .collect();
+        let screen = screen_triangles(&scene);
+        let all: Vec<u32> = (0..screen.len() as u32).collect();
+        let (n0, n1) = (4, 16);
+        let (mut pixels, mut samples, mut differing) = (0, 0, 0);
+        let mut worst = 0.0f64;
+        for py in 0..scene.camera.height {
+            for px in 0..scene.camera.width {
+                let base = raster_pixel(&screen, &all, px, py, n0);
+                let shaded = shade_samples(
+                    &scene,
+                    &bvh,
+                    &prepared,
+                    &base,
+                    px,
+                    py,
+                    n0,
+                    KnownLights::NONE,
+                );
+                if !shadow_boundary(&shaded) {
+                    continue;
+                }
+                let known = KnownLights::agreed(&shaded);
+                let fine = raster_pixel(&screen, &all, px, py, n1);
+                let full = shade_samples(&scene, &bvh, &prepared, &fine, px, py, n1, known);
+                let spared = shade_fine(&scene, &bvh, &prepared, &fine, px, py, n1, known);
+                let mean = |s: &[ShadedSample]| {
+                    s.iter()
+                        .flatten()
+                        .map(|(x, _, _)| x.rgb.iter().sum::<f64>())
+                        .sum::<f64>()
+                        / (n1 * n1) as f64
+                };
+                for (a, b) in full.iter().zip(&spared) {
+                    if let (Some(a), Some(b)) = (a, b) {
+                        samples += 1;
+                        differing += usize::from(a.0.lit != b.0.lit);
+                    }
+                }
+                let (m_full, m_spared) = (mean(&full), mean(&spared));
+                // Against the brightest sample: a wrong sample moves the
+                // mean by at most that over n1².
+                let brightest = full
+                    .iter()
+                    .flatten()
+                    .map(|(x, _, _)| x.rgb.iter().sum::<f64>())
+                    .fold(0.0, f64::max);
+                worst = worst.max((m_spared - m_full).abs() / brightest.max(1e-12));
+                pixels += 1;
+            }
+        }
+        assert!(pixels > 20, "only {pixels} shadow-boundary pixels");
+        // Tolerances: at most 0.1% of the samples, and no pixel's mean off
+        // by more than two of its 256 samples at its brightest.
+        assert!(
+            differing * 1000 <= samples,
+            "{differing} of {samples} samples differ"
+        );
+        assert!(worst <= 2.0 / 256.0, "a pixel mean is off by {worst}");
+        eprintln!("{pixels} pixels, {differing} of {samples} samples differ, worst {worst:.2e}");
+    }
 }
