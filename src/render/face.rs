@@ -416,16 +416,26 @@ fn shade_samples(
     n: usize,
     known: KnownLights,
 ) -> Vec<ShadedSample> {
-    samples
-        .iter()
-        .enumerate()
-        .map(|(k, &(id, key))| {
-            (id != u32::MAX).then(|| {
-                let (x, y) = sample_position(px, py, k, n);
-                (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
-            })
-        })
+    (0..samples.len())
+        .map(|k| shade_sample(scene, bvh, prepared, samples, (px, py, n), k, known))
         .collect()
+}
+
+/// Sample k of [`shade_samples`]: pixel (px, py)'s n × n set.
+fn shade_sample(
+    scene: &Scene,
+    bvh: &Bvh,
+    prepared: &[Prepared],
+    samples: &[(u32, f64)],
+    (px, py, n): (usize, usize, usize),
+    k: usize,
+    known: KnownLights,
+) -> ShadedSample {
+    let (id, key) = samples[k];
+    (id != u32::MAX).then(|| {
+        let (x, y) = sample_position(px, py, k, n);
+        (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
+    })
 }
 
 /// [`shade_samples`] for a fine n × n set (n even), tracing fewer shadow
@@ -467,12 +477,8 @@ fn shade_fine(
             .filter(move |&o| o != k)
     };
     let mut out: Vec<ShadedSample> = vec![None; n * n];
-    let shade_at = |k: usize, known: KnownLights| -> ShadedSample {
-        let (id, key) = samples[k];
-        (id != u32::MAX).then(|| {
-            let (x, y) = sample_position(px, py, k, n);
-            (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
-        })
+    let shade_at = |k: usize, known: KnownLights| {
+        shade_sample(scene, bvh, prepared, samples, (px, py, n), k, known)
     };
     for bj in 0..blocks {
         for bi in 0..blocks {
