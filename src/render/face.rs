@@ -403,37 +403,42 @@ fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f
     shade_lit(scene, bvh, prepared, tri, x, y, KnownLights::NONE)
 }
 
-/// Shade each of pixel (px, py)'s n × n raster samples (triangle, depth
-/// key) that a triangle covers, with the lights in `known` not traced.
-#[allow(clippy::too_many_arguments)]
+/// Pixel (px, py)'s n × n raster samples (triangle, depth key), as
+/// [`raster_pixel`] gives them.
+#[derive(Clone, Copy)]
+struct PixelSamples<'a> {
+    raster: &'a [(u32, f64)],
+    px: usize,
+    py: usize,
+    n: usize,
+}
+
+/// Shade each of a pixel's samples that a triangle covers, with the
+/// lights in `known` not traced.
 fn shade_samples(
     scene: &Scene,
     bvh: &Bvh,
     prepared: &[Prepared],
-    samples: &[(u32, f64)],
-    px: usize,
-    py: usize,
-    n: usize,
+    set: PixelSamples,
     known: KnownLights,
 ) -> Vec<ShadedSample> {
-    (0..samples.len())
-        .map(|k| shade_sample(scene, bvh, prepared, samples, (px, py, n), k, known))
+    (0..set.raster.len())
+        .map(|k| shade_sample(scene, bvh, prepared, set, k, known))
         .collect()
 }
 
-/// Sample k of [`shade_samples`]: pixel (px, py)'s n × n set.
+/// Sample k of [`shade_samples`].
 fn shade_sample(
     scene: &Scene,
     bvh: &Bvh,
     prepared: &[Prepared],
-    samples: &[(u32, f64)],
-    (px, py, n): (usize, usize, usize),
+    set: PixelSamples,
     k: usize,
     known: KnownLights,
 ) -> ShadedSample {
-    let (id, key) = samples[k];
+    let (id, key) = set.raster[k];
     (id != u32::MAX).then(|| {
-        let (x, y) = sample_position(px, py, k, n);
+        let (x, y) = sample_position(set.px, set.py, k, set.n);
         (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
     })
 }
@@ -448,19 +453,16 @@ fn shade_sample(
 /// that crosses the block puts a disagreeing first sample beside it, so
 /// the rays go where the boundary is. Every sample is still shaded at its
 /// own position; only its shadow rays are spared.
-#[allow(clippy::too_many_arguments)]
 fn shade_fine(
     scene: &Scene,
     bvh: &Bvh,
     prepared: &[Prepared],
-    samples: &[(u32, f64)],
-    px: usize,
-    py: usize,
-    n: usize,
+    set: PixelSamples,
     known: KnownLights,
 ) -> Vec<ShadedSample> {
+    let n = set.n;
     if n % 2 != 0 || n < 4 || scene.lights.is_empty() {
-        return shade_samples(scene, bvh, prepared, samples, px, py, n, known);
+        return shade_samples(scene, bvh, prepared, set, known);
     }
     let blocks = n / 2;
     // A block's first sample: its top-left one, but in the last column
@@ -477,20 +479,13 @@ fn shade_fine(
             .filter(move |&o| o != k)
     };
     let mut out: Vec<ShadedSample> = vec![None; n * n];
-    let shade_at = |k: usize, known: KnownLights| {
-        shade_sample(scene, bvh, prepared, samples, (px, py, n), k, known)
-    };
+    let shade_at = |k: usize, known: KnownLights| shade_sample(scene, bvh, prepared, set, k, known);
     for bj in 0..blocks {
         for bi in 0..blocks {
             let k = first(bi, bj);
             out[k] = shade_at(k, known);
         }
     }
-    let traced = if scene.lights.len() >= 64 {
-        u64::MAX
-    } else {
-        (1u64 << scene.lights.len()) - 1
-    } & !known.known;
     for bj in 0..blocks {
         for bi in 0..blocks {
             let Some((own, own_id, _)) = &out[first(bi, bj)] else {
@@ -514,10 +509,12 @@ fn shade_fine(
                     }
                 }
             }
-            let agreed = (all_lit | all_dark) & traced;
+            // (Lights already known agree with it as they are, and lights
+            // past the scene's have neither bit.)
+            let agreed = all_lit | all_dark;
             let (own_id, own_lit) = (*own_id, own.lit);
             for k in others(bi, bj) {
-                let same = samples[k].0 == own_id;
+                let same = set.raster[k].0 == own_id;
                 let k_known = if same {
                     KnownLights {
                         lit: (known.lit & known.known) | (own_lit & agreed),
@@ -743,7 +740,13 @@ fn exact_pixel(
         Some(b) => b,
         None => {
             let raster = raster_pixel(screen, bin, px, py, n1);
-            fine = shade_fine(scene, bvh, prepared, &raster, px, py, n1, known);
+            let set = PixelSamples {
+                raster: &raster,
+                px,
+                py,
+                n: n1,
+            };
+            fine = shade_fine(scene, bvh, prepared, set, known);
             &fine
         }
     };
@@ -1025,10 +1028,9 @@ pub fn render_faces(
                 if !mixed && base[0].0 == u32::MAX {
                     continue;
                 }
-                let shade_set = |samples: &[(u32, f64)], n: usize, known: KnownLights| {
-                    shade_samples(scene, bvh, prepared, samples, px, py, n, known)
-                };
-                let mut shaded = shade_set(base, n0, KnownLights::NONE);
+                let set = |raster, n| PixelSamples { raster, px, py, n };
+                let mut shaded =
+                    shade_samples(scene, bvh, prepared, set(base, n0), KnownLights::NONE);
                 let mut n = n0;
                 let agreed = KnownLights::agreed(&shaded);
                 let shadow_mixed = shadow_boundary(&shaded);
@@ -1066,7 +1068,7 @@ pub fn render_faces(
                 if shadow_mixed && n1 > n0 {
                     // A shadow boundary: shade every fine sample.
                     let fine = raster_pixel(&screen, bin, px, py, n1);
-                    shaded = shade_fine(scene, bvh, prepared, &fine, px, py, n1, agreed);
+                    shaded = shade_fine(scene, bvh, prepared, set(&fine, n1), agreed);
                     n = n1;
                     r.refined += 1;
                 } else if mixed && n1 > n0 {
@@ -1290,23 +1292,16 @@ mod tests {
         for py in 0..scene.camera.height {
             for px in 0..scene.camera.width {
                 let base = raster_pixel(&screen, &all, px, py, n0);
-                let shaded = shade_samples(
-                    &scene,
-                    &bvh,
-                    &prepared,
-                    &base,
-                    px,
-                    py,
-                    n0,
-                    KnownLights::NONE,
-                );
+                let set = |raster, n| PixelSamples { raster, px, py, n };
+                let shaded =
+                    shade_samples(&scene, &bvh, &prepared, set(&base, n0), KnownLights::NONE);
                 if !shadow_boundary(&shaded) {
                     continue;
                 }
                 let known = KnownLights::agreed(&shaded);
                 let fine = raster_pixel(&screen, &all, px, py, n1);
-                let full = shade_samples(&scene, &bvh, &prepared, &fine, px, py, n1, known);
-                let spared = shade_fine(&scene, &bvh, &prepared, &fine, px, py, n1, known);
+                let full = shade_samples(&scene, &bvh, &prepared, set(&fine, n1), known);
+                let spared = shade_fine(&scene, &bvh, &prepared, set(&fine, n1), known);
                 let mean = |s: &[ShadedSample]| {
                     s.iter()
                         .flatten()
