@@ -9,12 +9,14 @@
 //! - "Multiscatter GGX" is energy compensation: the single-scattering lobe
 //!   times 1/E(μo, α), E the directional albedo of single-scattering GGX,
 //!   looked up bilinearly in a 32×32 table over μ = cos θo and ρ = √α, both
-//!   on [0, 1]. We compute the table ourselves by quadrature.
+//!   on [0, 1]. We compute the table ourselves by quadrature
+//!   ([`compute_albedo_table`]), and store it in the crate.
 
 use std::f64::consts::PI;
 use std::sync::OnceLock;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// GGX normal distribution D(cos θh) for roughness α (not ρ).
 pub fn distribution(cos_h: f64, alpha: f64) -> f64 {
@@ -176,21 +178,24 @@ fn gauss_nodes() -> &'static [(f64, f64)] {
 /// Table size, as Cycles' (32 × 32 over μ and ρ = √α).
 pub const TABLE_SIZE: usize = 32;
 
-/// The albedo table: `[ρ index][μ index]`, node k at k / 31.
+/// The albedo table: `[ρ index][μ index]`, node k at k / 31, as stored in
+/// [`super::tables`] (computed by [`compute_albedo_table`]).
 pub fn albedo_table() -> &'static [[f64; TABLE_SIZE]; TABLE_SIZE] {
-    static TABLE: OnceLock<Box<[[f64; TABLE_SIZE]; TABLE_SIZE]>> = OnceLock::new();
-    TABLE.get_or_init(|| {
-        let mut t = Box::new([[0.0; TABLE_SIZE]; TABLE_SIZE]);
-        let step = 1.0 / (TABLE_SIZE - 1) as f64;
-        // Rows in parallel: each entry is its own quadrature (0.2 s in all).
-        super::fill_rows(&mut t[..], |r, row| {
-            let rho = r as f64 * step;
-            for (m, e) in row.iter_mut().enumerate() {
-                *e = albedo(m as f64 * step, rho * rho);
-            }
-        });
-        t
-    })
+    &super::tables::ALBEDO
+}
+
+/// Compute the albedo table by quadrature, rows in parallel (about 0.2 s
+/// of work): E at μ = m/31 and ρ = r/31.
+pub fn compute_albedo_table() -> Box<[[f64; TABLE_SIZE]; TABLE_SIZE]> {
+    let mut t = Box::new([[0.0; TABLE_SIZE]; TABLE_SIZE]);
+    let step = 1.0 / (TABLE_SIZE - 1) as f64;
+    t.par_iter_mut().enumerate().for_each(|(r, row)| {
+        let rho = r as f64 * step;
+        for (m, e) in row.iter_mut().enumerate() {
+            *e = albedo(m as f64 * step, rho * rho);
+        }
+    });
+    t
 }
 
 /// E(μ, α) looked up bilinearly in [`albedo_table`], as Cycles does.

@@ -21,6 +21,8 @@
 use std::f64::consts::{FRAC_1_PI, PI};
 use std::sync::OnceLock;
 
+use rayon::prelude::*;
+
 use super::{fresnel, ggx};
 
 /// IOR of every glTF material without KHR_materials_ior (glTF 2.0 spec).
@@ -74,36 +76,43 @@ fn ior_from_f0(f0: f64) -> f64 {
     (1.0 + s) / (1.0 - s)
 }
 
-const S_SIZE: usize = 16;
-type Slice = [[f64; S_SIZE]; S_SIZE];
+/// Nodes per axis of the Fresnel-factor table (as Cycles': 16³).
+pub const S_SIZE: usize = 16;
+/// One z-slice of the Fresnel-factor table, `[ρ index][μ index]`.
+pub type Slice = [[f64; S_SIZE]; S_SIZE];
 
-/// One z-slice (`[ρ index][μ index]`) of the Fresnel-factor table.
+/// One z-slice of the Fresnel-factor table, as stored in
+/// [`super::tables`] (computed by [`compute_fresnel_slice`]).
 fn s_slice(z_index: usize) -> &'static Slice {
-    static SLICES: [OnceLock<Box<Slice>>; S_SIZE] = [const { OnceLock::new() }; S_SIZE];
-    SLICES[z_index].get_or_init(|| {
-        let n = (S_SIZE - 1) as f64;
-        let z = (z_index as f64 / n).clamp(1e-4, 0.99);
-        let ior = ior_from_f0(z.powi(4));
-        let f0 = fresnel::f0_from_ior(ior);
-        let factor = |cos: f64| ((fresnel::dielectric(cos, ior) - f0) / (1.0 - f0)).clamp(0.0, 1.0);
-        let mut t = Box::new([[0.0; S_SIZE]; S_SIZE]);
-        // Rows in parallel: each entry is its own quadrature.
-        super::fill_rows(&mut t[..], |r, row| {
-            let rough = (r as f64 / n).clamp(1e-4, 1.0);
-            let alpha = rough * rough;
-            for (m, s) in row.iter_mut().enumerate() {
-                let mu = (m as f64 / n).clamp(1e-4, 1.0);
-                *s = if alpha * alpha <= 1e-7 {
-                    factor(mu)
-                } else {
-                    let g1 = 1.0 / (1.0 + ggx::lambda(mu, alpha));
-                    ggx::half_vector_integral(mu, alpha, |_, oh| g1 * factor(oh))
-                }
-                .clamp(0.0, 1.0);
+    &super::tables::FRESNEL_FACTOR[z_index]
+}
+
+/// Compute z-slice `z_index` of the Fresnel-factor table by quadrature,
+/// rows in parallel: node (r, m) at ρ = r/15, μ = m/15, z = z_index/15,
+/// the IOR whose F0 is z⁴ (ρ, μ and z clamped away from 0 as Cycles'
+/// generator does). About 0.05 s of work.
+pub fn compute_fresnel_slice(z_index: usize) -> Box<Slice> {
+    let n = (S_SIZE - 1) as f64;
+    let z = (z_index as f64 / n).clamp(1e-4, 0.99);
+    let ior = ior_from_f0(z.powi(4));
+    let f0 = fresnel::f0_from_ior(ior);
+    let factor = |cos: f64| ((fresnel::dielectric(cos, ior) - f0) / (1.0 - f0)).clamp(0.0, 1.0);
+    let mut t = Box::new([[0.0; S_SIZE]; S_SIZE]);
+    t.par_iter_mut().enumerate().for_each(|(r, row)| {
+        let rough = (r as f64 / n).clamp(1e-4, 1.0);
+        let alpha = rough * rough;
+        for (m, s) in row.iter_mut().enumerate() {
+            let mu = (m as f64 / n).clamp(1e-4, 1.0);
+            *s = if alpha * alpha <= 1e-7 {
+                factor(mu)
+            } else {
+                let g1 = 1.0 / (1.0 + ggx::lambda(mu, alpha));
+                ggx::half_vector_integral(mu, alpha, |_, oh| g1 * factor(oh))
             }
-        });
-        t
-    })
+            .clamp(0.0, 1.0);
+        }
+    });
+    t
 }
 
 /// s(ρ, μ, z): the mean of (F(h·o) − F0)/(1 − F0) over visible-normal
