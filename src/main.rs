@@ -65,7 +65,8 @@ enum Command {
     /// Render faces and fillet highlights into a multi-layer EXR.
     ///
     /// Faces are rasterised with 4×4 jittered samples per pixel (16×16 where
-    /// a geometry edge or shadow boundary crosses the pixel), box-filtered
+    /// a geometry edge or shadow boundary crosses the pixel; where the
+    /// shading is smooth, 2×2 of them are shaded), box-filtered
     /// like Cycles' BOX filter of width 1, and shaded with the Principled
     /// BSDF Blender builds for a glTF material, under the file's
     /// KHR_lights_punctual lights (in Blender's units) with ray-traced
@@ -214,6 +215,11 @@ struct RenderArgs {
     /// crosses the pixel (at least --samples).
     #[arg(long, default_value_t = 16, value_name = "N")]
     refine: usize,
+    /// Shade every base sample, also of pixels whose shading is smooth
+    /// over them and their neighbours (by default 2×2 of the samples stand
+    /// for the rest there). Slower; the image changes by well under 1%.
+    #[arg(long)]
+    no_smooth: bool,
     /// Write float16 instead of float32.
     #[arg(long)]
     half: bool,
@@ -449,6 +455,7 @@ fn render_options(a: &RenderArgs) -> edgeflux::render::RenderOptions {
         sampling: Sampling {
             base: a.samples,
             refine: a.refine.max(a.samples),
+            smooth: !a.no_smooth,
         },
         half: a.half,
         extra_layers: !a.no_extra_layers,

@@ -4,6 +4,12 @@
 //! - Coverage: n × n samples per pixel, one per stratum of the pixel
 //!   square, each jittered by a fixed hash of (pixel, sample), so the mean
 //!   over them estimates the box filter of width 1 (Cycles' BOX filter).
+//! - Smooth pixels: where one triangle holds every base sample of a pixel
+//!   and the 2 × 2 of them nearest the two-point Gauss rule, with those of
+//!   the eight neighbouring pixels, agree on every light and spread by at
+//!   most 5% in shading, those four alone are shaded and averaged (mostly
+//!   the insides of faces; the mean moves by at most about 0.6%, see
+//!   [`SMOOTH_SPREAD`]).
 //! - Pixels crossed by a shadow boundary of any light (samples in front of
 //!   it disagree on whether they see it) are rasterised and shaded again
 //!   at m × m samples. In each 2 × 2 block of them the first sample
@@ -37,19 +43,24 @@ use super::coverage::{self, CoverTri, HalfPlane};
 const TILE: usize = 16;
 
 /// Sampling rates: `base` × `base` samples per pixel everywhere, `refine` ×
-/// `refine` where the base samples disagree.
+/// `refine` where the base samples disagree; with `smooth`, a pixel whose
+/// shading is smooth over it and its neighbours is shaded at 2 × 2 of its
+/// base samples only ([`smooth_subset`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampling {
     pub base: usize,
     pub refine: usize,
+    pub smooth: bool,
 }
 
 impl Default for Sampling {
-    /// 4 × 4 everywhere, 16 × 16 on edges and shadow boundaries.
+    /// 4 × 4 everywhere, 16 × 16 on edges and shadow boundaries, smooth
+    /// pixels at 2 × 2.
     fn default() -> Self {
         Sampling {
             base: 4,
             refine: 16,
+            smooth: true,
         }
     }
 }
@@ -83,6 +94,8 @@ pub struct FaceBuffers {
     pub sample_depth: Vec<f32>,
     /// Pixels that were refined.
     pub refined_pixels: usize,
+    /// Pixels shaded at their smooth subset alone ([`smooth_subset`]).
+    pub smooth_pixels: usize,
 }
 
 impl FaceBuffers {
@@ -700,6 +713,145 @@ fn steep(shaded: &[ShadedSample]) -> bool {
     })
 }
 
+/// The id seen most often in `ids` (non-empty; the least such id on a
+/// tie), sorting them.
+fn most_seen(ids: &mut [u32]) -> u32 {
+    ids.sort_unstable();
+    let (mut best, mut best_run, mut run) = (ids[0], 0usize, 0usize);
+    for i in 0..ids.len() {
+        run = if i > 0 && ids[i] == ids[i - 1] {
+            run + 1
+        } else {
+            1
+        };
+        if run > best_run {
+            best_run = run;
+            best = ids[i];
+        }
+    }
+    best
+}
+
+/// The base samples a smooth pixel is shaded at: 2 × 2 of its n × n, at
+/// strata s and n − 1 − s along each axis, s the stratum nearest the
+/// two-point Gauss rule's ½ ± 1/(2√3) (so the four are symmetric about the
+/// pixel's centre and their mean is exact for shading linear across it).
+/// For n = 4 they are the corner strata. None below n = 4, where they
+/// would be most of the samples.
+fn smooth_subset(n: usize) -> Option<[usize; 4]> {
+    if n < 4 {
+        return None;
+    }
+    let s = ((n as f64) * (0.5 - 0.5 / 3f64.sqrt()) - 0.5)
+        .round()
+        .max(0.0) as usize;
+    let t = n - 1 - s;
+    Some([s * n + s, s * n + t, t * n + s, t * n + t])
+}
+
+/// The largest relative spread of shading over the subset samples of a
+/// pixel and its eight neighbours (36 samples over 3 × 3 pixels) at which
+/// the pixel's own four stand for its n × n. There the shading changes by
+/// about a third of this across one pixel, and the four samples'
+/// symmetric mean is exact for a linear change; what is left is their
+/// jitter, each up to 1/8 pixel from its stratum's centre, which moves the
+/// pair of means by at most 2 · (1/8)√2 · 5%/3 ≈ 0.6% of the pixel's value
+/// (0.15% at most on the comparison scenes and the spur gear).
+const SMOOTH_SPREAD: f64 = 0.05;
+
+/// A pixel's subset samples ([`smooth_subset`]), shaded in full; None for
+/// a pixel where no base sample sees anything.
+type Subset = Option<[ShadedSample; 4]>;
+
+/// The subset samples of a tile's pixels and of the ring of pixels around
+/// it, the ring's computed when a smooth test needs them (from the
+/// neighbouring tile's triangles, exactly as that tile computes them).
+struct TileSubsets {
+    /// Pixel position of the window's corner: the tile's, less one.
+    x0: isize,
+    y0: isize,
+    /// The window's width: the tile's plus two.
+    w: usize,
+    slots: Vec<Option<Subset>>,
+}
+
+impl TileSubsets {
+    fn slot(&self, px: isize, py: isize) -> usize {
+        (py - self.y0) as usize * self.w + (px - self.x0) as usize
+    }
+}
+
+/// Whether every sample of `window` (a pixel's subset and its
+/// neighbours') sees a surface, they agree on every light (each reached
+/// by all or by none, and in front of all or of none), and their shading
+/// spreads by at most SMOOTH_SPREAD of its mean.
+fn agree<'a>(window: impl Iterator<Item = &'a Subset>) -> bool {
+    let mut first: Option<(u64, u64)> = None;
+    let (mut lo, mut hi, mut sum, mut count) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+    for subset in window {
+        let Some(samples) = subset else {
+            return false;
+        };
+        for sample in samples {
+            let Some((s, _, _)) = sample else {
+                return false;
+            };
+            match first {
+                None => first = Some((s.lit, s.facing)),
+                Some(lights) if lights != (s.lit, s.facing) => return false,
+                Some(_) => {}
+            }
+            let y = s.rgb[0] + s.rgb[1] + s.rgb[2];
+            lo = lo.min(y);
+            hi = hi.max(y);
+            sum += y;
+            count += 1;
+        }
+    }
+    count > 0 && hi - lo <= SMOOTH_SPREAD * (sum / count as f64)
+}
+
+/// Whether pixel (px, py) is smooth: the subset samples of it and of its
+/// eight neighbours (all in the frame) satisfy [`agree`]. `ring` gives
+/// the subset of a pixel outside the tile, asked for only once the tile's
+/// own pixels of the window agree. A shadow boundary or a highlight that
+/// crosses the pixel between its own four samples crosses a neighbour's
+/// too, so such a pixel is not taken as smooth; a shadow or highlight
+/// smaller than the samples' spacing (half a pixel) that falls between
+/// all 36 can be missed, as one smaller than the base samples' can be by
+/// every pixel. The pixel's own triangle test (one triangle at every base
+/// sample) is the caller's.
+fn smooth(
+    subsets: &mut TileSubsets,
+    (px, py): (usize, usize),
+    (width, height): (usize, usize),
+    mut ring: impl FnMut(usize, usize) -> Subset,
+) -> bool {
+    let (px, py) = (px as isize, py as isize);
+    if px == 0 || py == 0 || px + 1 >= width as isize || py + 1 >= height as isize {
+        return false;
+    }
+    let window: [(isize, isize); 9] =
+        std::array::from_fn(|i| (px - 1 + i as isize % 3, py - 1 + i as isize / 3));
+    let in_tile = window
+        .iter()
+        .filter_map(|&(x, y)| subsets.slots[subsets.slot(x, y)].as_ref());
+    if !agree(in_tile) {
+        return false;
+    }
+    for &(x, y) in &window {
+        let k = subsets.slot(x, y);
+        if subsets.slots[k].is_none() {
+            subsets.slots[k] = Some(ring(x as usize, y as usize));
+        }
+    }
+    agree(
+        window
+            .iter()
+            .filter_map(|&(x, y)| subsets.slots[subsets.slot(x, y)].as_ref()),
+    )
+}
+
 /// One pixel's face-pass outputs.
 struct PixelOut {
     radiance: [f32; 3],
@@ -863,6 +1015,33 @@ fn raster_pixel(
     out
 }
 
+/// Sample k of [`raster_pixel`] alone: the triangle of `tris` and the
+/// depth key that it sees.
+fn raster_sample(
+    screen: &[ScreenTri],
+    tris: &[u32],
+    px: usize,
+    py: usize,
+    k: usize,
+    n: usize,
+) -> (u32, f64) {
+    let mut out = (u32::MAX, f64::NEG_INFINITY);
+    let (pxi, pyi) = (px as i64, py as i64);
+    let (x, y) = sample_position(px, py, k, n);
+    for &t in tris {
+        let st = &screen[t as usize];
+        if pxi < st.bbox[0] || pxi > st.bbox[2] || pyi < st.bbox[1] || pyi > st.bbox[3] {
+            continue;
+        }
+        if let Some(key) = st.test(x, y) {
+            if key > out.1 || (key == out.1 && st.id < out.0) {
+                out = (st.id, key);
+            }
+        }
+    }
+    out
+}
+
 /// One tile's base raster, triangle by triangle: per pixel the n × n
 /// samples' (triangle, depth key), whether a front-facing triangle overlaps
 /// the pixel without winning a sample, and the triangles overlapping the
@@ -958,6 +1137,8 @@ struct TileResult {
     sample_tri: Vec<u32>,
     sample_depth: Vec<f32>,
     refined: usize,
+    /// Pixels shaded at their smooth subset alone.
+    smooth: usize,
 }
 
 /// Render the face pass.
@@ -1006,6 +1187,7 @@ pub fn render_faces(
             sample_tri: vec![u32::MAX; w * h * n0 * n0],
             sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
             refined: 0,
+            smooth: 0,
         };
         if bin.is_empty() {
             // No triangle reaches the tile: every pixel stays empty.
@@ -1013,6 +1195,45 @@ pub fn render_faces(
             return r;
         }
         let raster = raster_tile(&screen, bin, x0, y0, w, h, n0);
+        // Every pixel's subset samples first (those of a pixel that is not
+        // smooth are among the samples it shades anyway): a pixel is
+        // smooth by its neighbours' as well as its own.
+        let subset = smooth_subset(n0).filter(|_| sampling.smooth);
+        let subset_of = |raster: &[(u32, f64)], px: usize, py: usize| -> Subset {
+            let idx = subset?;
+            let set = PixelSamples {
+                raster,
+                px,
+                py,
+                n: n0,
+            };
+            raster
+                .iter()
+                .any(|s| s.0 != u32::MAX)
+                .then(|| idx.map(|k| shade_sample(scene, bvh, prepared, set, k, KnownLights::NONE)))
+        };
+        let mut subsets = TileSubsets {
+            x0: x0 as isize - 1,
+            y0: y0 as isize - 1,
+            w: w + 2,
+            slots: vec![None; (w + 2) * (h + 2)],
+        };
+        for local in 0..w * h {
+            let (px, py) = (x0 + local % w, y0 + local / w);
+            let k = subsets.slot(px as isize, py as isize);
+            subsets.slots[k] = Some(subset_of(raster.pixel(local), px, py));
+        }
+        // A pixel around the tile: its subset samples alone rasterised,
+        // from its own tile's triangles, as that tile does.
+        let ring = |px: usize, py: usize| -> Subset {
+            let idx = subset?;
+            let own_bin = &bins[(py / TILE) * tiles_x + px / TILE];
+            let mut raster = vec![(u32::MAX, f64::NEG_INFINITY); n0 * n0];
+            for k in idx {
+                raster[k] = raster_sample(&screen, own_bin, px, py, k, n0);
+            }
+            subset_of(&raster, px, py)
+        };
         for py in y0..y0 + h {
             for px in x0..x0 + w {
                 let local = (py - y0) * w + (px - x0);
@@ -1028,13 +1249,50 @@ pub fn render_faces(
                 if !mixed && base[0].0 == u32::MAX {
                     continue;
                 }
+                let own = subsets.slot(px as isize, py as isize);
+                if !mixed && smooth(&mut subsets, (px, py), (width, height), ring) {
+                    if let Some(Some(four)) = &subsets.slots[own] {
+                        // One triangle at every base sample and smooth
+                        // shading: the subset's mean stands for them.
+                        let (mut rgb, mut nsum) = ([0.0f64; 3], DVec3::ZERO);
+                        for (s, _, _) in four.iter().flatten() {
+                            for c in 0..3 {
+                                rgb[c] += s.rgb[c];
+                            }
+                            nsum += s.normal;
+                        }
+                        let nearest = base
+                            .iter()
+                            .map(|&(_, key)| depth_of_key(projection, key))
+                            .fold(f64::INFINITY, f64::min);
+                        let nm = nsum.try_normalize().unwrap_or(DVec3::ZERO);
+                        r.radiance[local] = rgb.map(|v| (v / 4.0) as f32);
+                        r.coverage[local] = 1.0;
+                        r.depth[local] = nearest as f32;
+                        r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
+                        r.face_id[local] = base[0].0 + 1;
+                        r.smooth += 1;
+                        continue;
+                    }
+                }
                 let set = |raster, n| PixelSamples { raster, px, py, n };
-                let mut shaded =
-                    shade_samples(scene, bvh, prepared, set(base, n0), KnownLights::NONE);
+                // The base samples, the subset's already shaded.
+                let mut shaded: Vec<ShadedSample> = (0..n0 * n0)
+                    .map(|k| {
+                        let four = subsets.slots[own].as_ref().and_then(Option::as_ref);
+                        let done = subset.zip(four).and_then(|(idx, four)| {
+                            idx.iter().position(|&i| i == k).map(|i| four[i].clone())
+                        });
+                        done.unwrap_or_else(|| {
+                            shade_sample(scene, bvh, prepared, set(base, n0), k, KnownLights::NONE)
+                        })
+                    })
+                    .collect();
                 let mut n = n0;
                 let agreed = KnownLights::agreed(&shaded);
                 let shadow_mixed = shadow_boundary(&shaded);
                 let steep_pixel = steep(&shaded);
+
                 if (mixed || shadow_mixed || steep_pixel) && n1 > n0 {
                     // Exact coverage where it can be solved: each
                     // triangle's visible area of the pixel in closed
@@ -1135,19 +1393,7 @@ pub fn render_faces(
                 if ids.is_empty() {
                     continue;
                 }
-                ids.sort_unstable();
-                let (mut best, mut best_run, mut run) = (ids[0], 0usize, 0usize);
-                for i in 0..ids.len() {
-                    run = if i > 0 && ids[i] == ids[i - 1] {
-                        run + 1
-                    } else {
-                        1
-                    };
-                    if run > best_run {
-                        best_run = run;
-                        best = ids[i];
-                    }
-                }
+                let best = most_seen(&mut ids);
                 r.radiance[local] = sum.map(|v| (v / count) as f32);
                 r.coverage[local] = (covered as f64 / count) as f32;
                 r.depth[local] = nearest as f32;
@@ -1179,11 +1425,12 @@ pub fn render_faces(
         sample_tri: Vec::new(),
         sample_depth: Vec::new(),
         refined_pixels: 0,
+        smooth_pixels: 0,
     };
     // Per row of tiles: its pixels that hold samples get their number
     // within the row (in the order its tiles finish), and the row's
     // samples come back in that order.
-    let per_row: Vec<(usize, Vec<u32>, Vec<f32>)> = out
+    let per_row: Vec<([usize; 2], Vec<u32>, Vec<f32>)> = out
         .radiance
         .par_chunks_mut(rows)
         .zip(out.coverage.par_chunks_mut(rows))
@@ -1194,12 +1441,13 @@ pub fn render_faces(
         .enumerate()
         .map(
             |(ty, (((((radiance, coverage), depth), normal), face_id), samples_at))| {
-                let mut refined = 0;
+                let (mut refined, mut smooth) = (0, 0);
                 let (mut tris, mut depths) = (Vec::new(), Vec::new());
                 let mut held = 0u32;
                 for tx in 0..tiles_x {
                     let t = &render_tile(ty * tiles_x + tx);
                     refined += t.refined;
+                    smooth += t.smooth;
                     for y in 0..t.h {
                         for x in 0..t.w {
                             let l = y * t.w + x;
@@ -1221,7 +1469,7 @@ pub fn render_faces(
                         }
                     }
                 }
-                (refined, tris, depths)
+                ([refined, smooth], tris, depths)
             },
         )
         .collect();
@@ -1243,19 +1491,114 @@ pub fn render_faces(
         });
     out.sample_tri = Vec::with_capacity(held * ns);
     out.sample_depth = Vec::with_capacity(held * ns);
-    let mut refined = 0;
-    for (r, tris, depths) in per_row {
+    let (mut refined, mut smooth) = (0, 0);
+    for ([r, s], tris, depths) in per_row {
         refined += r;
+        smooth += s;
         out.sample_tri.extend_from_slice(&tris);
         out.sample_depth.extend_from_slice(&depths);
     }
     out.refined_pixels = refined;
+    out.smooth_pixels = smooth;
     out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Smooth pixels, shaded at 2 × 2 of their base samples, against
+    /// shading every base sample (`smooth: false`), on the comparison
+    /// scenes and the spur gear under the default rig at 320 × 240: every
+    /// other pixel is the same to the bit, and no pixel moves by more than
+    /// the bound of [`SMOOTH_SPREAD`] (the samples' jitter across the
+    /// steepest gradient a smooth pixel may have), nor the frame's total by
+    /// more than 1e-4. At least a fifth of all the covered pixels must be
+    /// smooth, so the path is exercised (the spot scene has few: its cone
+    /// and highlight fill most of what it lights).
+    #[test]
+    fn smooth_pixels_match_shading_every_sample() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files: Vec<std::path::PathBuf> = [
+            "cube_four_lights",
+            "box_subpixel",
+            "l_bracket_sun",
+            "hex_prism",
+            "spot_dielectric",
+        ]
+        .iter()
+        .map(|n| root.join(format!("fixtures/comparison/{n}.glb")))
+        .collect();
+        files.push(root.join("fixtures/parts/spur_gear.glb"));
+        // 2 · (1/8 px)√2 · (SMOOTH_SPREAD / 3 px).
+        let bound = 2.0 * 0.125 * 2f64.sqrt() * SMOOTH_SPREAD / 3.0;
+        let (mut all_covered, mut all_smooth) = (0, 0);
+        for path in files {
+            let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
+            let scene = super::super::scene::build(
+                &loaded,
+                None,
+                &super::super::scene::CameraChoice::First,
+                320,
+                240,
+            )
+            .expect("scene builds");
+            let bvh = Bvh::build(&scene.positions, &scene.triangles);
+            let prepared: Vec<Prepared> = scene
+                .materials
+                .iter()
+                .map(|m| m.prepare(crate::shade::principled::Model::Principled))
+                .collect();
+            let hidden = indicatif::ProgressBar::hidden();
+            let render = |smooth| {
+                let sampling = Sampling {
+                    smooth,
+                    ..Sampling::default()
+                };
+                render_faces(&scene, &bvh, &prepared, sampling, &hidden)
+            };
+            let (fast, full) = (render(true), render(false));
+            assert_eq!(full.smooth_pixels, 0);
+            let lum = |p: &[f32; 3]| p.iter().map(|&v| v as f64).sum::<f64>();
+            let (mut changed, mut worst, mut total_fast, mut total_full) = (0, 0.0f64, 0.0, 0.0);
+            for (a, b) in fast.radiance.iter().zip(&full.radiance) {
+                total_fast += lum(a);
+                total_full += lum(b);
+                if a != b {
+                    changed += 1;
+                    worst = worst.max((lum(a) - lum(b)).abs() / lum(b).max(1e-12));
+                }
+            }
+            let covered = full.coverage.iter().filter(|&&c| c > 0.0).count();
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            eprintln!(
+                "{name}: {} of {covered} covered pixels smooth, {changed} changed, worst {worst:.2e}, total {:.2e}",
+                fast.smooth_pixels,
+                (total_fast - total_full) / total_full
+            );
+            all_covered += covered;
+            all_smooth += fast.smooth_pixels;
+            assert!(
+                changed <= fast.smooth_pixels,
+                "{name}: other pixels changed"
+            );
+            assert!(
+                worst <= bound,
+                "{name}: a smooth pixel moved by {worst:.2e}"
+            );
+            assert!(
+                ((total_fast - total_full) / total_full).abs() <= 1e-4,
+                "{name}: total moved"
+            );
+            assert_eq!(fast.coverage, full.coverage, "{name}: coverage");
+            assert_eq!(fast.depth, full.depth, "{name}: depth");
+            assert_eq!(fast.face_id, full.face_id, "{name}: face ids");
+        }
+        assert!(
+            all_smooth * 5 >= all_covered,
+            "{all_smooth} of {all_covered} smooth"
+        );
+    }
 
     /// `shade_fine` spares shadow rays only where neighbours agree: on a
     /// sun's straight shadow edges (the L-bracket's), at every pixel the
