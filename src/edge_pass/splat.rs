@@ -590,7 +590,7 @@ fn draw_edge(
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
-    let mut pieces = Vec::new();
+    let (mut pieces, mut last_pieces) = (Vec::new(), Vec::new());
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
     // (without the factor r), and where in the slice the specular flux
@@ -960,6 +960,47 @@ fn draw_edge(
                     0.0,
                 );
                 continue;
+            }
+            if sublines > 1 {
+                // The first and last sub-lines, clipped; where they cross
+                // the same pixels in the same order, no pixel corner lies
+                // between them, so every sub-line between crosses those
+                // pixels too, and its length in each is interpolated
+                // between theirs (the sub-lines' ends are affine in their
+                // place across the slice, so this is exact for parallel
+                // lines; a slice's lines meet only at the edge's vanishing
+                // point, and the error is of the order of the slice's
+                // width over the distance to it squared).
+                let clip = |k: usize, out: &mut Vec<(u32, f64)>| {
+                    out.clear();
+                    if let Some((a, b)) = ends[k] {
+                        clip_to_pixels([a.0, a.1], [b.0, b.1], width_px, height_px, out);
+                    }
+                };
+                clip(0, &mut pieces);
+                clip(sublines - 1, &mut last_pieces);
+                let same = pieces.len() == last_pieces.len()
+                    && pieces.iter().zip(&last_pieces).all(|(p, q)| p.0 == q.0);
+                if same && ends.iter().all(Option::is_some) {
+                    // Sub-line k lies at g = k/(n − 1) from the first to
+                    // the last: Σ shares[k] (1 − g) and Σ shares[k] g.
+                    let to_last: f64 = (0..sublines)
+                        .map(|k| shares[k] * k as f64 / (sublines - 1) as f64)
+                        .sum();
+                    let to_first: f64 = shares[..sublines].iter().sum::<f64>() - to_last;
+                    for (&(pixel, l0), &(_, l1)) in pieces.iter().zip(&last_pieces) {
+                        let spec_len = to_first * l0 + to_last * l1;
+                        let even_len = 0.5 * (l0 + l1);
+                        out.add(
+                            pixel,
+                            spec.map(|v| v * spec_len),
+                            diff.map(|v| v * even_len),
+                            width * even_len,
+                            0.0,
+                        );
+                    }
+                    continue;
+                }
             }
             for (k, ends) in ends.iter().enumerate() {
                 let Some((a, b)) = *ends else {
