@@ -9,7 +9,7 @@
 //!   the eight neighbouring pixels, agree on every light and spread by at
 //!   most 5% in shading, those four alone are shaded and averaged (mostly
 //!   the insides of faces; the mean moves by at most about 0.6%, see
-//!   [`SMOOTH_SPREAD`]).
+//!   `SMOOTH_SPREAD`).
 //! - Pixels crossed by a shadow boundary of any light (samples in front of
 //!   it disagree on whether they see it) are rasterised and shaded again
 //!   at m × m samples. In each 2 × 2 block of them the first sample
@@ -17,9 +17,13 @@
 //!   which the first samples of that block and its neighbours disagree.
 //! - Pixels crossed by a geometry edge (their samples disagree on the
 //!   triangle, or a front-facing triangle overlaps the pixel without
-//!   winning a sample) get m × m coverage samples, each taking its
-//!   triangle's mean shading over the base samples: coverage, which carries
-//!   the contrast at an edge, is resolved finely, shading at the base rate.
+//!   winning a sample) get each visible triangle's area in closed form (m ×
+//!   m coverage samples where too many meet), each taking its triangle's
+//!   mean shading over the base samples: coverage, which carries the
+//!   contrast at an edge, is resolved finely, shading at the base rate.
+//!   Not so where one continuous surface covers the whole pixel with
+//!   nothing showing in front (the triangulation of a face crossing it,
+//!   `continuous_surface`): its base samples serve as one triangle's.
 //! - Depth is compared as an affine function of screen position (1/z in
 //!   perspective, z in orthographic), ties broken by the lower triangle id.
 //! - Shading: the exact hit of the sample's ray with the winning triangle,
@@ -45,7 +49,7 @@ const TILE: usize = 16;
 /// Sampling rates: `base` × `base` samples per pixel everywhere, `refine` ×
 /// `refine` where the base samples disagree; with `smooth`, a pixel whose
 /// shading is smooth over it and its neighbours is shaded at 2 × 2 of its
-/// base samples only ([`smooth_subset`]).
+/// base samples only (`smooth_subset`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampling {
     pub base: usize,
@@ -94,7 +98,7 @@ pub struct FaceBuffers {
     pub sample_depth: Vec<f32>,
     /// Pixels that were refined.
     pub refined_pixels: usize,
-    /// Pixels shaded at their smooth subset alone ([`smooth_subset`]).
+    /// Pixels shaded at their smooth subset alone (`smooth_subset`).
     pub smooth_pixels: usize,
 }
 
@@ -732,6 +736,153 @@ fn most_seen(ids: &mut [u32]) -> u32 {
     best
 }
 
+/// Most distinct triangles a pixel's base samples may see and still be
+/// taken as one continuous surface.
+const CONTINUOUS_MAX: usize = 8;
+
+/// Whether segment p → q meets the closed unit pixel square at (px, py)
+/// (Liang–Barsky clipping).
+fn segment_meets_pixel(p: [f64; 2], q: [f64; 2], px: f64, py: f64) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (start, d, lo) in [(p[0], q[0] - p[0], px), (p[1], q[1] - p[1], py)] {
+        if d == 0.0 {
+            if start < lo || start > lo + 1.0 {
+                return false;
+            }
+            continue;
+        }
+        let (a, b) = ((lo - start) / d, (lo + 1.0 - start) / d);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    t0 <= t1
+}
+
+/// Whether the triangles a pixel's base samples see (`raster`, every
+/// sample covered, by at most CONTINUOUS_MAX triangles: the set T) make one
+/// continuous piece of surface over the whole pixel, which the base
+/// samples then resolve as they do one triangle (a pixel that only the
+/// triangulation of a face crosses: a cap's diagonals, the strips of a
+/// smooth-shaded cylinder). `candidates` are the screen triangles that
+/// overlap the pixel. It holds when
+/// - every edge of T's triangles that meets the pixel is shared by two of
+///   them, lying on its two sides on screen, with the same two vertices of
+///   the file (so the same normals: the shading is continuous across it)
+///   and, without normals, in one plane; so T's union covers the pixel,
+///   with no boundary inside it;
+/// - they are of one material and face the camera alike (double-sided
+///   shading turns every one the same way);
+/// - every other candidate lies behind all of T's planes over the whole
+///   pixel (its depth key's largest value at the pixel's corners below the
+///   least of theirs), so that none shows through, even where no sample
+///   falls (a visible sliver between samples keeps the pixel exact).
+fn continuous_surface(
+    scene: &Scene,
+    screen: &[ScreenTri],
+    candidates: &[u32],
+    raster: &[(u32, f64)],
+    px: usize,
+    py: usize,
+) -> bool {
+    let mut ids = [u32::MAX; CONTINUOUS_MAX];
+    let mut count = 0;
+    for &(id, _) in raster {
+        if id == u32::MAX {
+            return false;
+        }
+        if !ids[..count].contains(&id) {
+            if count == CONTINUOUS_MAX {
+                return false;
+            }
+            ids[count] = id;
+            count += 1;
+        }
+    }
+    let ids = &ids[..count];
+    let first = ids[0] as usize;
+    let (material, front) = (scene.tri_material[first], {
+        let corner = scene.positions[scene.triangles[first][0] as usize].as_dvec3();
+        scene.face_normals[first]
+            .as_dvec3()
+            .dot(scene.camera.view_direction(corner))
+            > 0.0
+    });
+    let mut members = [0u32; 2 * CONTINUOUS_MAX];
+    let mut held = 0;
+    let (fx, fy) = (px as f64, py as f64);
+    let corners = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)];
+    let mut farthest = f64::INFINITY;
+    for &c in candidates {
+        let st = &screen[c as usize];
+        if ids.contains(&st.id) {
+            if held == members.len() || st.front != front {
+                return false;
+            }
+            if scene.tri_material[st.id as usize] != material {
+                return false;
+            }
+            members[held] = c;
+            held += 1;
+            let key = st.cover(fx, fy).key;
+            for (x, y) in corners {
+                farthest = farthest.min(key.a * x + key.b * y + key.c);
+            }
+        }
+    }
+    let members = &members[..held];
+    // Every screen edge of T inside the pixel is an interior edge of T.
+    let flat = members.iter().any(|&m| {
+        scene.triangles[screen[m as usize].id as usize]
+            .iter()
+            .any(|&v| scene.normals[v as usize].is_none())
+    });
+    for &m in members {
+        let st = &screen[m as usize];
+        for i in 0..3 {
+            let (p, q) = (st.xy[i], st.xy[(i + 1) % 3]);
+            if !segment_meets_pixel(p, q, fx, fy) {
+                continue;
+            }
+            let shared = members.iter().any(|&o| {
+                let other = &screen[o as usize];
+                if other.id == st.id {
+                    return false;
+                }
+                // The same edge, the other way round: the other side.
+                let opposite = (0..3).any(|j| other.xy[j] == q && other.xy[(j + 1) % 3] == p);
+                if !opposite {
+                    return false;
+                }
+                let (a, b) = (
+                    &scene.triangles[st.id as usize],
+                    &scene.triangles[other.id as usize],
+                );
+                let same_vertices = a.iter().filter(|v| b.contains(v)).count() >= 2;
+                let same_plane = !flat
+                    || scene.face_normals[st.id as usize]
+                        .as_dvec3()
+                        .dot(scene.face_normals[other.id as usize].as_dvec3())
+                        > 1.0 - 1e-9;
+                same_vertices && same_plane
+            });
+            if !shared {
+                return false;
+            }
+        }
+    }
+    // Every other candidate behind T over the whole pixel.
+    candidates.iter().all(|&c| {
+        let st = &screen[c as usize];
+        if ids.contains(&st.id) {
+            return true;
+        }
+        let key = st.cover(fx, fy).key;
+        corners
+            .iter()
+            .all(|&(x, y)| key.a * x + key.b * y + key.c < farthest)
+    })
+}
+
 /// The base samples a smooth pixel is shaded at: 2 × 2 of its n × n, at
 /// strata s and n − 1 − s along each axis, s the stratum nearest the
 /// two-point Gauss rule's ½ ± 1/(2√3) (so the four are symmetric about the
@@ -759,7 +910,7 @@ fn smooth_subset(n: usize) -> Option<[usize; 4]> {
 /// (0.15% at most on the comparison scenes and the spur gear).
 const SMOOTH_SPREAD: f64 = 0.05;
 
-/// A pixel's subset samples ([`smooth_subset`]), shaded in full; None for
+/// A pixel's subset samples (`smooth_subset`), shaded in full; None for
 /// a pixel where no base sample sees anything.
 type Subset = Option<[ShadedSample; 4]>;
 
@@ -1245,7 +1396,10 @@ pub fn render_faces(
                         r.sample_depth[local * n0 * n0 + k] = depth_of_key(projection, key) as f32;
                     }
                 }
-                let mixed = missed || base.iter().any(|s| s.0 != base[0].0);
+                // A pixel that one triangle, or one continuous surface,
+                // covers whole with nothing showing in front is not mixed.
+                let mixed = (missed || base.iter().any(|s| s.0 != base[0].0))
+                    && !continuous_surface(scene, &screen, bin, base, px, py);
                 if !mixed && base[0].0 == u32::MAX {
                     continue;
                 }
@@ -1270,7 +1424,8 @@ pub fn render_faces(
                         r.coverage[local] = 1.0;
                         r.depth[local] = nearest as f32;
                         r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
-                        r.face_id[local] = base[0].0 + 1;
+                        let mut ids: Vec<u32> = base.iter().map(|&(id, _)| id).collect();
+                        r.face_id[local] = most_seen(&mut ids) + 1;
                         r.smooth += 1;
                         continue;
                     }
@@ -1511,7 +1666,7 @@ mod tests {
     /// shading every base sample (`smooth: false`), on the comparison
     /// scenes and the spur gear under the default rig at 320 × 240: every
     /// other pixel is the same to the bit, and no pixel moves by more than
-    /// the bound of [`SMOOTH_SPREAD`] (the samples' jitter across the
+    /// the bound of `SMOOTH_SPREAD` (the samples' jitter across the
     /// steepest gradient a smooth pixel may have), nor the frame's total by
     /// more than 1e-4. At least a fifth of all the covered pixels must be
     /// smooth, so the path is exercised (the spot scene has few: its cone
@@ -1597,6 +1752,142 @@ mod tests {
         assert!(
             all_smooth * 5 >= all_covered,
             "{all_smooth} of {all_covered} smooth"
+        );
+    }
+
+    /// A pixel taken as one continuous surface needs no exact coverage.
+    /// Wherever `continuous_surface` holds for a pixel that several
+    /// triangles cross (or that a triangle no sample sees overlaps), and
+    /// its base samples show no shadow boundary and no steep shading (as
+    /// the face pass asks), the mean of its base samples and exact coverage
+    /// (each triangle's area times its samples' mean) are both held to the
+    /// pixel's 16 × 16 samples shaded in full: the base mean may be at most
+    /// 0.5% of the pixel further off than exact coverage (worst seen 0.30%,
+    /// a spot light's falloff across a quad's diagonal), and no further off
+    /// in the sum of squares (×1.1; they are equal here, 2.05e-3 RMS). With
+    /// either guard of `continuous_surface` removed the test fails: without
+    /// the depth test a face showing between samples puts a pixel 75%
+    /// off, without the shared edges a hole 122%. Scenes: the comparison
+    /// scenes and the spur gear at 320 × 240; at least 200 pixels must be
+    /// tested (about 94,000 are).
+    #[test]
+    fn continuous_pixels_match_exact_coverage() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files: Vec<std::path::PathBuf> = [
+            "cube_four_lights",
+            "box_subpixel",
+            "l_bracket_sun",
+            "hex_prism",
+            "spot_dielectric",
+        ]
+        .iter()
+        .map(|n| root.join(format!("fixtures/comparison/{n}.glb")))
+        .collect();
+        files.push(root.join("fixtures/parts/spur_gear.glb"));
+        let (mut tested, mut worst) = (0usize, 0.0f64);
+        let (mut sum_c, mut sum_e, mut worst_e) = (0.0f64, 0.0f64, 0.0f64);
+        for path in files {
+            let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
+            let scene = super::super::scene::build(
+                &loaded,
+                None,
+                &super::super::scene::CameraChoice::First,
+                320,
+                240,
+            )
+            .expect("scene builds");
+            let bvh = Bvh::build(&scene.positions, &scene.triangles);
+            let prepared: Vec<Prepared> = scene
+                .materials
+                .iter()
+                .map(|m| m.prepare(crate::shade::principled::Model::Principled))
+                .collect();
+            let screen = screen_triangles(&scene);
+            let all: Vec<u32> = (0..screen.len() as u32).collect();
+            let n = 4;
+            for py in 0..scene.camera.height {
+                for px in 0..scene.camera.width {
+                    let candidates: Vec<u32> = all
+                        .iter()
+                        .copied()
+                        .filter(|&t| screen[t as usize].overlaps_pixel(px as f64, py as f64))
+                        .collect();
+                    let base = raster_pixel(&screen, &candidates, px, py, n);
+                    let several = base.iter().any(|s| s.0 != base[0].0)
+                        || candidates
+                            .iter()
+                            .any(|&t| !base.iter().any(|s| s.0 == screen[t as usize].id));
+                    if !several || !continuous_surface(&scene, &screen, &candidates, &base, px, py)
+                    {
+                        continue;
+                    }
+                    let set = PixelSamples {
+                        raster: &base,
+                        px,
+                        py,
+                        n,
+                    };
+                    let shaded = shade_samples(&scene, &bvh, &prepared, set, KnownLights::NONE);
+                    if shadow_boundary(&shaded) || steep(&shaded) {
+                        continue;
+                    }
+                    let lum = |rgb: [f64; 3]| rgb[0] + rgb[1] + rgb[2];
+                    let mean = shaded
+                        .iter()
+                        .flatten()
+                        .map(|(s, _, _)| lum(s.rgb))
+                        .sum::<f64>()
+                        / (n * n) as f64;
+                    let exact = exact_pixel(
+                        &scene,
+                        &bvh,
+                        &prepared,
+                        &screen,
+                        &candidates,
+                        px,
+                        py,
+                        Some(&shaded),
+                        16,
+                        KnownLights::NONE,
+                    );
+                    let Some(exact) = exact else {
+                        continue; // too many triangles to solve exactly
+                    };
+                    let exact = exact.radiance.iter().map(|&v| v as f64).sum::<f64>();
+                    // The pixel's box-filtered shading, from 16 × 16 samples.
+                    let fine = raster_pixel(&screen, &candidates, px, py, 16);
+                    let set16 = PixelSamples {
+                        raster: &fine,
+                        px,
+                        py,
+                        n: 16,
+                    };
+                    let reference =
+                        shade_samples(&scene, &bvh, &prepared, set16, KnownLights::NONE)
+                            .iter()
+                            .flatten()
+                            .map(|(s, _, _)| lum(s.rgb))
+                            .sum::<f64>()
+                            / 256.0;
+                    let err = (mean - reference).abs() / reference.abs().max(1e-12);
+                    let err_exact = (exact - reference).abs() / reference.abs().max(1e-12);
+                    sum_c += err * err;
+                    sum_e += err_exact * err_exact;
+                    worst_e = worst_e.max(err_exact);
+                    worst = worst.max(err - err_exact);
+                    tested += 1;
+                }
+            }
+        }
+        eprintln!("{tested} continuous pixels, worst {worst:.2e} rms {:.2e}; exact coverage: worst {worst_e:.2e} rms {:.2e}", (sum_c / tested as f64).sqrt(), (sum_e / tested as f64).sqrt());
+        assert!(tested >= 200, "only {tested} continuous pixels");
+        assert!(
+            worst <= 5e-3,
+            "a continuous pixel is {worst:.2e} further off than exact coverage"
+        );
+        assert!(
+            sum_c <= 1.1 * sum_e,
+            "continuous pixels are further off than exact coverage"
         );
     }
 

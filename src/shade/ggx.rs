@@ -179,7 +179,7 @@ fn gauss_nodes() -> &'static [(f64, f64)] {
 pub const TABLE_SIZE: usize = 32;
 
 /// The albedo table: `[ρ index][μ index]`, node k at k / 31, as stored in
-/// [`super::tables`] (computed by [`compute_albedo_table`]).
+/// `shade::tables` (computed by [`compute_albedo_table`]).
 pub fn albedo_table() -> &'static [[f64; TABLE_SIZE]; TABLE_SIZE] {
     &super::tables::ALBEDO
 }

@@ -82,7 +82,7 @@ pub const S_SIZE: usize = 16;
 pub type Slice = [[f64; S_SIZE]; S_SIZE];
 
 /// One z-slice of the Fresnel-factor table, as stored in
-/// [`super::tables`] (computed by [`compute_fresnel_slice`]).
+/// `shade::tables` (computed by [`compute_fresnel_slice`]).
 fn s_slice(z_index: usize) -> &'static Slice {
     &super::tables::FRESNEL_FACTOR[z_index]
 }
