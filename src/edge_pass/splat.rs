@@ -937,6 +937,17 @@ fn draw_edge(
                 *end = Some((mix(lo.0, hi.0), mix(lo.1, hi.1)));
             }
             let ends = &ends_buf[..sublines];
+            // Sub-lines of total length `even_len` in one pixel, holding
+            // `spec_len` of it as weighted by their specular shares.
+            let add_lengths = |out: &mut EdgeSplats, pixel: u32, spec_len: f64, even_len: f64| {
+                out.add(
+                    pixel,
+                    spec.map(|v| v * spec_len),
+                    diff.map(|v| v * even_len),
+                    width * even_len,
+                    0.0,
+                );
+            };
             // The four corners in one pixel hold every sub-line there.
             let corners = [lo.0, lo.1, hi.0, hi.1].map(|p| pixel_of(p, width_px, height_px));
             let one_pixel = match corners {
@@ -952,13 +963,7 @@ fn draw_edge(
                     spec_len += shares[k] * l;
                     even_len += even * l;
                 }
-                out.add(
-                    pixel,
-                    spec.map(|v| v * spec_len),
-                    diff.map(|v| v * even_len),
-                    width * even_len,
-                    0.0,
-                );
+                add_lengths(&mut out, pixel, spec_len, even_len);
                 continue;
             }
             if sublines > 1 {
@@ -989,15 +994,8 @@ fn draw_edge(
                         .sum();
                     let to_first: f64 = shares[..sublines].iter().sum::<f64>() - to_last;
                     for (&(pixel, l0), &(_, l1)) in pieces.iter().zip(&last_pieces) {
-                        let spec_len = to_first * l0 + to_last * l1;
-                        let even_len = 0.5 * (l0 + l1);
-                        out.add(
-                            pixel,
-                            spec.map(|v| v * spec_len),
-                            diff.map(|v| v * even_len),
-                            width * even_len,
-                            0.0,
-                        );
+                        let (spec_len, even_len) = (to_first * l0 + to_last * l1, 0.5 * (l0 + l1));
+                        add_lengths(&mut out, pixel, spec_len, even_len);
                     }
                     continue;
                 }

@@ -736,6 +736,35 @@ fn most_seen(ids: &mut [u32]) -> u32 {
     best
 }
 
+/// [`most_seen`] of the triangles of a pixel's raster samples, counted in
+/// place where they are at most CONTINUOUS_MAX (always, in a pixel that is
+/// not mixed).
+fn most_seen_of(raster: &[(u32, f64)]) -> u32 {
+    let mut counts = [(u32::MAX, 0usize); CONTINUOUS_MAX];
+    let mut distinct = 0;
+    for &(id, _) in raster {
+        match counts[..distinct].iter_mut().find(|c| c.0 == id) {
+            Some(c) => c.1 += 1,
+            None if distinct < CONTINUOUS_MAX => {
+                counts[distinct] = (id, 1);
+                distinct += 1;
+            }
+            None => {
+                let mut ids: Vec<u32> = raster.iter().map(|s| s.0).collect();
+                return most_seen(&mut ids);
+            }
+        }
+    }
+    // The most seen; on a tie the least id, as `most_seen`.
+    let (mut best, mut best_count) = (u32::MAX, 0);
+    for &(id, count) in &counts[..distinct] {
+        if count > best_count || (count == best_count && id < best) {
+            (best, best_count) = (id, count);
+        }
+    }
+    best
+}
+
 /// Most distinct triangles a pixel's base samples may see and still be
 /// taken as one continuous surface.
 const CONTINUOUS_MAX: usize = 8;
@@ -1376,14 +1405,14 @@ pub fn render_faces(
         }
         // A pixel around the tile: its subset samples alone rasterised,
         // from its own tile's triangles, as that tile does.
-        let ring = |px: usize, py: usize| -> Subset {
+        let mut ring_raster = vec![(u32::MAX, f64::NEG_INFINITY); n0 * n0];
+        let mut ring = |px: usize, py: usize| -> Subset {
             let idx = subset?;
             let own_bin = &bins[(py / TILE) * tiles_x + px / TILE];
-            let mut raster = vec![(u32::MAX, f64::NEG_INFINITY); n0 * n0];
             for k in idx {
-                raster[k] = raster_sample(&screen, own_bin, px, py, k, n0);
+                ring_raster[k] = raster_sample(&screen, own_bin, px, py, k, n0);
             }
-            subset_of(&raster, px, py)
+            subset_of(&ring_raster, px, py)
         };
         for py in y0..y0 + h {
             for px in x0..x0 + w {
@@ -1404,7 +1433,7 @@ pub fn render_faces(
                     continue;
                 }
                 let own = subsets.slot(px as isize, py as isize);
-                if !mixed && smooth(&mut subsets, (px, py), (width, height), ring) {
+                if !mixed && smooth(&mut subsets, (px, py), (width, height), &mut ring) {
                     if let Some(Some(four)) = &subsets.slots[own] {
                         // One triangle at every base sample and smooth
                         // shading: the subset's mean stands for them.
@@ -1424,8 +1453,7 @@ pub fn render_faces(
                         r.coverage[local] = 1.0;
                         r.depth[local] = nearest as f32;
                         r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
-                        let mut ids: Vec<u32> = base.iter().map(|&(id, _)| id).collect();
-                        r.face_id[local] = most_seen(&mut ids) + 1;
+                        r.face_id[local] = most_seen_of(base) + 1;
                         r.smooth += 1;
                         continue;
                     }
@@ -1662,17 +1690,34 @@ pub fn render_faces(
 mod tests {
     use super::*;
 
-    /// Smooth pixels, shaded at 2 × 2 of their base samples, against
-    /// shading every base sample (`smooth: false`), on the comparison
-    /// scenes and the spur gear under the default rig at 320 × 240: every
-    /// other pixel is the same to the bit, and no pixel moves by more than
-    /// the bound of `SMOOTH_SPREAD` (the samples' jitter across the
-    /// steepest gradient a smooth pixel may have), nor the frame's total by
-    /// more than 1e-4. At least a fifth of all the covered pixels must be
-    /// smooth, so the path is exercised (the spot scene has few: its cone
-    /// and highlight fill most of what it lights).
-    #[test]
-    fn smooth_pixels_match_shading_every_sample() {
+    /// A fixture scene at width × height (its first camera, or the default
+    /// view and rig), its BVH and its materials prepared for the Principled
+    /// BSDF.
+    fn fixture_scene(
+        path: &std::path::Path,
+        width: usize,
+        height: usize,
+    ) -> (Scene, Bvh, Vec<Prepared>) {
+        let loaded = crate::load::load(path, &Default::default()).expect("fixture loads");
+        let scene = super::super::scene::build(
+            &loaded,
+            None,
+            &super::super::scene::CameraChoice::First,
+            width,
+            height,
+        )
+        .expect("scene builds");
+        let bvh = Bvh::build(&scene.positions, &scene.triangles);
+        let prepared = scene
+            .materials
+            .iter()
+            .map(|m| m.prepare(crate::shade::principled::Model::Principled))
+            .collect();
+        (scene, bvh, prepared)
+    }
+
+    /// The five comparison scenes and the spur gear (default view and rig).
+    fn fixture_files() -> Vec<std::path::PathBuf> {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut files: Vec<std::path::PathBuf> = [
             "cube_four_lights",
@@ -1685,25 +1730,26 @@ mod tests {
         .map(|n| root.join(format!("fixtures/comparison/{n}.glb")))
         .collect();
         files.push(root.join("fixtures/parts/spur_gear.glb"));
+        files
+    }
+
+    /// Smooth pixels, shaded at 2 × 2 of their base samples, against
+    /// shading every base sample (`smooth: false`), on the comparison
+    /// scenes and the spur gear under the default rig at 320 × 240: every
+    /// other pixel is the same to the bit, and no pixel moves by more than
+    /// the bound of `SMOOTH_SPREAD` (the samples' jitter across the
+    /// steepest gradient a smooth pixel may have), nor the frame's total by
+    /// more than 1e-4. At least a fifth of all the covered pixels must be
+    /// smooth, so the path is exercised (the spot scene has few: its cone
+    /// and highlight fill most of what it lights).
+    #[test]
+    fn smooth_pixels_match_shading_every_sample() {
+        let files = fixture_files();
         // 2 · (1/8 px)√2 · (SMOOTH_SPREAD / 3 px).
         let bound = 2.0 * 0.125 * 2f64.sqrt() * SMOOTH_SPREAD / 3.0;
         let (mut all_covered, mut all_smooth) = (0, 0);
         for path in files {
-            let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
-            let scene = super::super::scene::build(
-                &loaded,
-                None,
-                &super::super::scene::CameraChoice::First,
-                320,
-                240,
-            )
-            .expect("scene builds");
-            let bvh = Bvh::build(&scene.positions, &scene.triangles);
-            let prepared: Vec<Prepared> = scene
-                .materials
-                .iter()
-                .map(|m| m.prepare(crate::shade::principled::Model::Principled))
-                .collect();
+            let (scene, bvh, prepared) = fixture_scene(&path, 320, 240);
             let hidden = indicatif::ProgressBar::hidden();
             let render = |smooth| {
                 let sampling = Sampling {
@@ -1772,36 +1818,11 @@ mod tests {
     /// tested (about 94,000 are).
     #[test]
     fn continuous_pixels_match_exact_coverage() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let mut files: Vec<std::path::PathBuf> = [
-            "cube_four_lights",
-            "box_subpixel",
-            "l_bracket_sun",
-            "hex_prism",
-            "spot_dielectric",
-        ]
-        .iter()
-        .map(|n| root.join(format!("fixtures/comparison/{n}.glb")))
-        .collect();
-        files.push(root.join("fixtures/parts/spur_gear.glb"));
+        let files = fixture_files();
         let (mut tested, mut worst) = (0usize, 0.0f64);
         let (mut sum_c, mut sum_e, mut worst_e) = (0.0f64, 0.0f64, 0.0f64);
         for path in files {
-            let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
-            let scene = super::super::scene::build(
-                &loaded,
-                None,
-                &super::super::scene::CameraChoice::First,
-                320,
-                240,
-            )
-            .expect("scene builds");
-            let bvh = Bvh::build(&scene.positions, &scene.triangles);
-            let prepared: Vec<Prepared> = scene
-                .materials
-                .iter()
-                .map(|m| m.prepare(crate::shade::principled::Model::Principled))
-                .collect();
+            let (scene, bvh, prepared) = fixture_scene(&path, 320, 240);
             let screen = screen_triangles(&scene);
             let all: Vec<u32> = (0..screen.len() as u32).collect();
             let n = 4;
@@ -1903,21 +1924,7 @@ mod tests {
     fn fine_shading_spares_rays_not_shadows() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("fixtures/comparison/l_bracket_sun.glb");
-        let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
-        let scene = super::super::scene::build(
-            &loaded,
-            None,
-            &super::super::scene::CameraChoice::First,
-            160,
-            120,
-        )
-        .expect("scene builds");
-        let bvh = Bvh::build(&scene.positions, &scene.triangles);
-        let prepared: Vec<Prepared> = scene
-            .materials
-            .iter()
-            .map(|m| m.prepare(crate::shade::principled::Model::Principled))
-            .collect();
+        let (scene, bvh, prepared) = fixture_scene(&path, 160, 120);
         let screen = screen_triangles(&scene);
         let all: Vec<u32> = (0..screen.len() as u32).collect();
         let (n0, n1) = (4, 16);
