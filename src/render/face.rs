@@ -415,9 +415,18 @@ impl KnownLights {
     }
 }
 
+/// What shading a sample reads: the scene, its BVH for shadow rays, and
+/// its materials prepared for the BSDF.
+#[derive(Clone, Copy)]
+struct Shader<'a> {
+    scene: &'a Scene,
+    bvh: &'a Bvh,
+    prepared: &'a [Prepared],
+}
+
 /// Shade triangle `tri` where the ray through (x, y) meets it.
-fn shade(scene: &Scene, bvh: &Bvh, prepared: &[Prepared], tri: u32, x: f64, y: f64) -> Shaded {
-    shade_lit(scene, bvh, prepared, tri, x, y, KnownLights::NONE)
+fn shade(sh: Shader, tri: u32, x: f64, y: f64) -> Shaded {
+    shade_lit(sh, tri, x, y, KnownLights::NONE)
 }
 
 /// Pixel (px, py)'s n × n raster samples (triangle, depth key), as
@@ -432,31 +441,18 @@ struct PixelSamples<'a> {
 
 /// Shade each of a pixel's samples that a triangle covers, with the
 /// lights in `known` not traced.
-fn shade_samples(
-    scene: &Scene,
-    bvh: &Bvh,
-    prepared: &[Prepared],
-    set: PixelSamples,
-    known: KnownLights,
-) -> Vec<ShadedSample> {
+fn shade_samples(sh: Shader, set: PixelSamples, known: KnownLights) -> Vec<ShadedSample> {
     (0..set.raster.len())
-        .map(|k| shade_sample(scene, bvh, prepared, set, k, known))
+        .map(|k| shade_sample(sh, set, k, known))
         .collect()
 }
 
 /// Sample k of [`shade_samples`].
-fn shade_sample(
-    scene: &Scene,
-    bvh: &Bvh,
-    prepared: &[Prepared],
-    set: PixelSamples,
-    k: usize,
-    known: KnownLights,
-) -> ShadedSample {
+fn shade_sample(sh: Shader, set: PixelSamples, k: usize, known: KnownLights) -> ShadedSample {
     let (id, key) = set.raster[k];
     (id != u32::MAX).then(|| {
         let (x, y) = sample_position(set.px, set.py, k, set.n);
-        (shade_lit(scene, bvh, prepared, id, x, y, known), id, key)
+        (shade_lit(sh, id, x, y, known), id, key)
     })
 }
 
@@ -470,16 +466,11 @@ fn shade_sample(
 /// that crosses the block puts a disagreeing first sample beside it, so
 /// the rays go where the boundary is. Every sample is still shaded at its
 /// own position; only its shadow rays are spared.
-fn shade_fine(
-    scene: &Scene,
-    bvh: &Bvh,
-    prepared: &[Prepared],
-    set: PixelSamples,
-    known: KnownLights,
-) -> Vec<ShadedSample> {
+fn shade_fine(sh: Shader, set: PixelSamples, known: KnownLights) -> Vec<ShadedSample> {
+    let scene = sh.scene;
     let n = set.n;
     if n % 2 != 0 || n < 4 || scene.lights.is_empty() {
-        return shade_samples(scene, bvh, prepared, set, known);
+        return shade_samples(sh, set, known);
     }
     let blocks = n / 2;
     // A block's first sample: its top-left one, but in the last column
@@ -496,7 +487,7 @@ fn shade_fine(
             .filter(move |&o| o != k)
     };
     let mut out: Vec<ShadedSample> = vec![None; n * n];
-    let shade_at = |k: usize, known: KnownLights| shade_sample(scene, bvh, prepared, set, k, known);
+    let shade_at = |k: usize, known: KnownLights| shade_sample(sh, set, k, known);
     for bj in 0..blocks {
         for bi in 0..blocks {
             let k = first(bi, bj);
@@ -561,15 +552,12 @@ thread_local! {
 
 /// [`shade`], with some lights' visibility known (`known`): only the
 /// others cast a shadow ray.
-fn shade_lit(
-    scene: &Scene,
-    bvh: &Bvh,
-    prepared: &[Prepared],
-    tri: u32,
-    x: f64,
-    y: f64,
-    known: KnownLights,
-) -> Shaded {
+fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded {
+    let Shader {
+        scene,
+        bvh,
+        prepared,
+    } = sh;
     let cam = &scene.camera;
     let (o, d) = cam.ray(x, y);
     let [ia, ib, ic] = scene.triangles[tri as usize];
@@ -1050,9 +1038,7 @@ struct PixelOut {
 /// many triangles to solve exactly.
 #[allow(clippy::too_many_arguments)]
 fn exact_pixel(
-    scene: &Scene,
-    bvh: &Bvh,
-    prepared: &[Prepared],
+    sh: Shader,
     screen: &[ScreenTri],
     bin: &[u32],
     px: usize,
@@ -1061,6 +1047,7 @@ fn exact_pixel(
     n1: usize,
     known: KnownLights,
 ) -> Option<PixelOut> {
+    let scene = sh.scene;
     let (fx, fy) = (px as f64, py as f64);
     let covers: Vec<CoverTri> = bin
         .iter()
@@ -1078,7 +1065,7 @@ fn exact_pixel(
                 py,
                 n: n1,
             };
-            fine = shade_fine(scene, bvh, prepared, set, known);
+            fine = shade_fine(sh, set, known);
             &fine
         }
     };
@@ -1136,7 +1123,7 @@ fn exact_pixel(
     for p in &mut by_id {
         if p.count == 0 {
             let (x, y) = (fx + p.centroid[0], fy + p.centroid[1]);
-            let s = shade(scene, bvh, prepared, p.id, x, y);
+            let s = shade(sh, p.id, x, y);
             p.rgb = s.rgb;
             p.normal = s.normal;
             p.count = 1;
@@ -1329,6 +1316,11 @@ pub fn render_faces(
     sampling: Sampling,
     progress: &indicatif::ProgressBar,
 ) -> FaceBuffers {
+    let sh = Shader {
+        scene,
+        bvh,
+        prepared,
+    };
     let cam = &scene.camera;
     let (width, height) = (cam.width, cam.height);
     let screen = screen_triangles(scene);
@@ -1390,7 +1382,7 @@ pub fn render_faces(
             raster
                 .iter()
                 .any(|s| s.0 != u32::MAX)
-                .then(|| idx.map(|k| shade_sample(scene, bvh, prepared, set, k, KnownLights::NONE)))
+                .then(|| idx.map(|k| shade_sample(sh, set, k, KnownLights::NONE)))
         };
         let mut subsets = TileSubsets {
             x0: x0 as isize - 1,
@@ -1467,7 +1459,7 @@ pub fn render_faces(
                             idx.iter().position(|&i| i == k).map(|i| four[i].clone())
                         });
                         done.unwrap_or_else(|| {
-                            shade_sample(scene, bvh, prepared, set(base, n0), k, KnownLights::NONE)
+                            shade_sample(sh, set(base, n0), k, KnownLights::NONE)
                         })
                     })
                     .collect();
@@ -1482,9 +1474,7 @@ pub fn render_faces(
                     // form, times its mean shading over the samples
                     // that see it (the fine ones at a shadow boundary).
                     if let Some(parts) = exact_pixel(
-                        scene,
-                        bvh,
-                        prepared,
+                        sh,
                         &screen,
                         bin,
                         px,
@@ -1509,7 +1499,7 @@ pub fn render_faces(
                 if shadow_mixed && n1 > n0 {
                     // A shadow boundary: shade every fine sample.
                     let fine = raster_pixel(&screen, bin, px, py, n1);
-                    shaded = shade_fine(scene, bvh, prepared, set(&fine, n1), agreed);
+                    shaded = shade_fine(sh, set(&fine, n1), agreed);
                     n = n1;
                     r.refined += 1;
                 } else if mixed && n1 > n0 {
@@ -1546,7 +1536,7 @@ pub fn render_faces(
                                     Some(t) => t.1.clone(),
                                     None => {
                                         let (x, y) = sample_position(px, py, k, n1);
-                                        let s = shade(scene, bvh, prepared, id, x, y);
+                                        let s = shade(sh, id, x, y);
                                         by_triangle.push((id, s.clone(), 1));
                                         s
                                     }
@@ -1823,6 +1813,11 @@ mod tests {
         let (mut sum_c, mut sum_e, mut worst_e) = (0.0f64, 0.0f64, 0.0f64);
         for path in files {
             let (scene, bvh, prepared) = fixture_scene(&path, 320, 240);
+            let sh = Shader {
+                scene: &scene,
+                bvh: &bvh,
+                prepared: &prepared,
+            };
             let screen = screen_triangles(&scene);
             let all: Vec<u32> = (0..screen.len() as u32).collect();
             let n = 4;
@@ -1848,7 +1843,7 @@ mod tests {
                         py,
                         n,
                     };
-                    let shaded = shade_samples(&scene, &bvh, &prepared, set, KnownLights::NONE);
+                    let shaded = shade_samples(sh, set, KnownLights::NONE);
                     if shadow_boundary(&shaded) || steep(&shaded) {
                         continue;
                     }
@@ -1860,9 +1855,7 @@ mod tests {
                         .sum::<f64>()
                         / (n * n) as f64;
                     let exact = exact_pixel(
-                        &scene,
-                        &bvh,
-                        &prepared,
+                        sh,
                         &screen,
                         &candidates,
                         px,
@@ -1883,13 +1876,12 @@ mod tests {
                         py,
                         n: 16,
                     };
-                    let reference =
-                        shade_samples(&scene, &bvh, &prepared, set16, KnownLights::NONE)
-                            .iter()
-                            .flatten()
-                            .map(|(s, _, _)| lum(s.rgb))
-                            .sum::<f64>()
-                            / 256.0;
+                    let reference = shade_samples(sh, set16, KnownLights::NONE)
+                        .iter()
+                        .flatten()
+                        .map(|(s, _, _)| lum(s.rgb))
+                        .sum::<f64>()
+                        / 256.0;
                     let err = (mean - reference).abs() / reference.abs().max(1e-12);
                     let err_exact = (exact - reference).abs() / reference.abs().max(1e-12);
                     sum_c += err * err;
@@ -1925,6 +1917,11 @@ mod tests {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("fixtures/comparison/l_bracket_sun.glb");
         let (scene, bvh, prepared) = fixture_scene(&path, 160, 120);
+        let sh = Shader {
+            scene: &scene,
+            bvh: &bvh,
+            prepared: &prepared,
+        };
         let screen = screen_triangles(&scene);
         let all: Vec<u32> = (0..screen.len() as u32).collect();
         let (n0, n1) = (4, 16);
@@ -1934,15 +1931,14 @@ mod tests {
             for px in 0..scene.camera.width {
                 let base = raster_pixel(&screen, &all, px, py, n0);
                 let set = |raster, n| PixelSamples { raster, px, py, n };
-                let shaded =
-                    shade_samples(&scene, &bvh, &prepared, set(&base, n0), KnownLights::NONE);
+                let shaded = shade_samples(sh, set(&base, n0), KnownLights::NONE);
                 if !shadow_boundary(&shaded) {
                     continue;
                 }
                 let known = KnownLights::agreed(&shaded);
                 let fine = raster_pixel(&screen, &all, px, py, n1);
-                let full = shade_samples(&scene, &bvh, &prepared, set(&fine, n1), known);
-                let spared = shade_fine(&scene, &bvh, &prepared, set(&fine, n1), known);
+                let full = shade_samples(sh, set(&fine, n1), known);
+                let spared = shade_fine(sh, set(&fine, n1), known);
                 let mean = |s: &[ShadedSample]| {
                     s.iter()
                         .flatten()
