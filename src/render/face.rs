@@ -522,7 +522,7 @@ fn shade_fine(sh: Shader, set: PixelSamples, known: KnownLights) -> Vec<ShadedSa
             let agreed = all_lit | all_dark;
             let (own_id, own_lit) = (*own_id, own.lit);
             for k in others(bi, bj) {
-                let same = set.raster[k].0 == own_id;
+                let same = one_plane(scene, set.raster[k].0, own_id);
                 let k_known = if same {
                     KnownLights {
                         lit: (known.lit & known.known) | (own_lit & agreed),
@@ -536,6 +536,30 @@ fn shade_fine(sh: Shader, set: PixelSamples, known: KnownLights) -> Vec<ShadedSa
         }
     }
     out
+}
+
+/// Whether triangles `a` and `b` lie in one plane, facing the same way
+/// (the same triangle, or another piece of one flat face): two samples a
+/// few fine-sample spacings apart on screen are then as near in space as
+/// on one triangle, and see the lights alike unless a shadow boundary
+/// passes between them. Within 1e-6 in the normals' cosine (about 0.08°,
+/// the normals being float32) and 1e-6 of the scene's size off the plane.
+fn one_plane(scene: &Scene, a: u32, b: u32) -> bool {
+    if a == b {
+        return true;
+    }
+    if a == u32::MAX || b == u32::MAX {
+        return false;
+    }
+    let (na, nb) = (
+        scene.face_normals[a as usize].as_dvec3(),
+        scene.face_normals[b as usize].as_dvec3(),
+    );
+    if na.dot(nb) < 1.0 - 1e-6 {
+        return false;
+    }
+    let corner = |t: u32| scene.positions[scene.triangles[t as usize][0] as usize].as_dvec3();
+    na.dot(corner(b) - corner(a)).abs() <= 1e-6 * scene.extent
 }
 
 /// Lights (by index modulo this) that keep their own last occluder.
