@@ -31,6 +31,11 @@
 //!   shaded (normals turned towards the viewer as Cycles does), and one
 //!   shadow ray per light against the [`Bvh`].
 //!
+//! - Culling: the back faces of closed solids wholly beyond the near
+//!   plane are left out of the raster ([`super::solids`]); they would win
+//!   no sample and show in no pixel's exact coverage, but they doubled the
+//!   triangles a pixel had to sort out.
+//!
 //! Every pixel is computed from its own samples only, so the result does
 //! not depend on how tiles are spread over threads.
 
@@ -270,9 +275,18 @@ fn depth_of_key(projection: Projection, key: f64) -> f64 {
     }
 }
 
-/// Project every triangle, clipping at the near plane.
-fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
+/// Project every triangle, clipping at the near plane; with `cull`, but
+/// the back faces of closed solids, which no sample can see (see
+/// [`super::solids`]).
+fn screen_triangles(scene: &Scene, cull: bool) -> Vec<ScreenTri> {
     let cam = &scene.camera;
+    let hidden = if cull {
+        scene
+            .solids
+            .hidden_back_faces(cam, &scene.positions, &scene.triangles, &scene.face_normals)
+    } else {
+        vec![false; scene.triangles.len()]
+    };
     let key = |z: f64| match cam.projection {
         Projection::Perspective { .. } => 1.0 / z,
         Projection::Orthographic { .. } => -z,
@@ -342,6 +356,9 @@ fn screen_triangles(scene: &Scene) -> Vec<ScreenTri> {
         .flat_map_iter(|(id, t)| {
             let c = t.map(|v| cam_space[v as usize]);
             let mut out = [None, None];
+            if hidden[id] {
+                return out.into_iter().flatten();
+            }
             let inside = c.iter().filter(|p| p.z >= near).count();
             if inside == 3 {
                 build(id as u32, c, &mut out);
@@ -1347,7 +1364,7 @@ pub fn render_faces(
     };
     let cam = &scene.camera;
     let (width, height) = (cam.width, cam.height);
-    let screen = screen_triangles(scene);
+    let screen = screen_triangles(scene, true);
     let tiles_x = width.div_ceil(TILE);
     let tiles_y = height.div_ceil(TILE);
     // Bin in triangle order, so each tile's list is sorted.
@@ -1747,6 +1764,92 @@ mod tests {
         files
     }
 
+    /// [`fixture_files`], the other parts, and a generated assembly of
+    /// gears and nuts written into a fresh temporary folder (returned, for
+    /// the caller to remove).
+    fn fixture_files_and_assembly(tag: &str) -> (Vec<std::path::PathBuf>, std::path::PathBuf) {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files = fixture_files();
+        for part in [
+            "hex_nut.glb",
+            "l_bracket.glb",
+            "plate_with_holes.glb",
+            "stepped_shaft.glb",
+            "box.gltf",
+        ] {
+            files.push(root.join("fixtures/parts").join(part));
+        }
+        let dir = std::env::temp_dir().join(format!("edgeflux-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let assembly = dir.join("assembly.glb");
+        let spec = crate::parts::SceneSpec::new("assembly", crate::parts::assembly(3000));
+        crate::parts::write_scene(&spec, &assembly).expect("assembly written");
+        files.push(assembly);
+        (files, dir)
+    }
+
+    /// Leaving out the back faces of closed solids changes no sample: on
+    /// the comparison scenes, every part and a generated assembly of gears
+    /// and nuts (under their own or the default camera, and from inside
+    /// the part and with the near plane cutting it, where nothing may be
+    /// left out), every base (4 × 4) and fine (16 × 16) sample of every
+    /// pixel sees the same triangle at the same depth key with and without
+    /// them, to the bit. At least a third of all triangles must be left
+    /// out somewhere, so that the test tests something.
+    #[test]
+    fn culled_back_faces_win_no_sample() {
+        let (files, dir) = fixture_files_and_assembly("cull");
+        let (mut culled, mut total) = (0usize, 0usize);
+        for path in &files {
+            let (mut scene, _, _) = fixture_scene(path, 96, 72);
+            let mut views = vec![scene.camera.clone()];
+            // From inside the solid, and with the near plane through it.
+            let centre = scene
+                .positions
+                .iter()
+                .fold(DVec3::ZERO, |s, p| s + p.as_dvec3())
+                / scene.positions.len() as f64;
+            let mut inside = scene.camera.clone();
+            inside.eye = centre;
+            views.push(inside);
+            let mut cut = scene.camera.clone();
+            cut.znear = (centre - cut.eye).dot(-cut.back);
+            views.push(cut);
+            for camera in views {
+                scene.camera = camera;
+                let (all, kept) = (
+                    screen_triangles(&scene, false),
+                    screen_triangles(&scene, true),
+                );
+                culled += all.len() - kept.len();
+                total += all.len();
+                for (px, py) in (0..72).flat_map(|y| (0..96).map(move |x| (x, y))) {
+                    let near = |screen: &[ScreenTri]| -> Vec<u32> {
+                        (0..screen.len() as u32)
+                            .filter(|&t| {
+                                let b = screen[t as usize].bbox;
+                                b[0] <= px && px <= b[2] && b[1] <= py && py <= b[3]
+                            })
+                            .collect()
+                    };
+                    let (a, k) = (near(&all), near(&kept));
+                    for n in [4, 16] {
+                        let (px, py) = (px as usize, py as usize);
+                        assert_eq!(
+                            raster_pixel(&all, &a, px, py, n),
+                            raster_pixel(&kept, &k, px, py, n),
+                            "{} pixel ({px}, {py}) at {n} × {n}",
+                            path.display()
+                        );
+                    }
+                }
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
+        eprintln!("{culled} of {total} screen triangles left out");
+        assert!(3 * culled >= total, "only {culled} of {total} left out");
+    }
+
     /// Smooth pixels, shaded at 2 × 2 of their base samples, against
     /// shading every base sample (`smooth: false`), on the comparison
     /// scenes and the spur gear under the default rig at 320 × 240: every
@@ -1842,7 +1945,7 @@ mod tests {
                 bvh: &bvh,
                 prepared: &prepared,
             };
-            let screen = screen_triangles(&scene);
+            let screen = screen_triangles(&scene, true);
             let all: Vec<u32> = (0..screen.len() as u32).collect();
             let n = 4;
             for py in 0..scene.camera.height {
@@ -1928,66 +2031,72 @@ mod tests {
         );
     }
 
-    /// `shade_fine` spares shadow rays only where neighbours agree: on a
-    /// sun's straight shadow edges (the L-bracket's), at every pixel the
+    /// `shade_fine` spares shadow rays only where neighbours agree: on the
+    /// comparison scenes, the parts and a generated assembly at 160 × 120
+    /// (a sun's straight shadow edges on the L-bracket, point lights' on
+    /// the others, gears shadowing their neighbours), at every pixel the
     /// base samples flag as a shadow boundary, it must find the same lit
     /// lights as shading every fine sample in full at all but a few
     /// samples (a boundary that only clips a block's corner between first
-    /// samples), and the same pixel mean to within those. (It finds them
-    /// at every sample here; first samples only at the blocks' top-left
-    /// corners missed 35 of 13,663, next to the pixels' bottom side.)
+    /// samples), and the same pixel mean to within those. (It misses 8 of
+    /// 213,120 here, with or without one_plane's inference across the
+    /// triangles of a flat face; first samples only at the blocks'
+    /// top-left corners missed 35 of the L-bracket's 13,663 alone, next to
+    /// the pixels' bottom side.)
     #[test]
     fn fine_shading_spares_rays_not_shadows() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("fixtures/comparison/l_bracket_sun.glb");
-        let (scene, bvh, prepared) = fixture_scene(&path, 160, 120);
-        let sh = Shader {
-            scene: &scene,
-            bvh: &bvh,
-            prepared: &prepared,
-        };
-        let screen = screen_triangles(&scene);
-        let all: Vec<u32> = (0..screen.len() as u32).collect();
+        let (files, dir) = fixture_files_and_assembly("fine");
         let (n0, n1) = (4, 16);
         let (mut pixels, mut samples, mut differing) = (0, 0, 0);
         let mut worst = 0.0f64;
-        for py in 0..scene.camera.height {
-            for px in 0..scene.camera.width {
-                let base = raster_pixel(&screen, &all, px, py, n0);
-                let set = |raster, n| PixelSamples { raster, px, py, n };
-                let shaded = shade_samples(sh, set(&base, n0), KnownLights::NONE);
-                if !shadow_boundary(&shaded) {
-                    continue;
-                }
-                let known = KnownLights::agreed(&shaded);
-                let fine = raster_pixel(&screen, &all, px, py, n1);
-                let full = shade_samples(sh, set(&fine, n1), known);
-                let spared = shade_fine(sh, set(&fine, n1), known);
-                let mean = |s: &[ShadedSample]| {
-                    s.iter()
+        for path in &files {
+            let (scene, bvh, prepared) = fixture_scene(path, 160, 120);
+            let sh = Shader {
+                scene: &scene,
+                bvh: &bvh,
+                prepared: &prepared,
+            };
+            let screen = screen_triangles(&scene, true);
+            let all: Vec<u32> = (0..screen.len() as u32).collect();
+            for py in 0..scene.camera.height {
+                for px in 0..scene.camera.width {
+                    let base = raster_pixel(&screen, &all, px, py, n0);
+                    let set = |raster, n| PixelSamples { raster, px, py, n };
+                    let shaded = shade_samples(sh, set(&base, n0), KnownLights::NONE);
+                    if !shadow_boundary(&shaded) {
+                        continue;
+                    }
+                    let known = KnownLights::agreed(&shaded);
+                    let fine = raster_pixel(&screen, &all, px, py, n1);
+                    let full = shade_samples(sh, set(&fine, n1), known);
+                    let spared = shade_fine(sh, set(&fine, n1), known);
+                    let mean = |s: &[ShadedSample]| {
+                        s.iter()
+                            .flatten()
+                            .map(|(x, _, _)| x.rgb.iter().sum::<f64>())
+                            .sum::<f64>()
+                            / (n1 * n1) as f64
+                    };
+                    for (a, b) in full.iter().zip(&spared) {
+                        if let (Some(a), Some(b)) = (a, b) {
+                            samples += 1;
+                            differing += usize::from(a.0.lit != b.0.lit);
+                        }
+                    }
+                    let (m_full, m_spared) = (mean(&full), mean(&spared));
+                    // Against the brightest sample: a wrong sample moves the
+                    // mean by at most that over n1².
+                    let brightest = full
+                        .iter()
                         .flatten()
                         .map(|(x, _, _)| x.rgb.iter().sum::<f64>())
-                        .sum::<f64>()
-                        / (n1 * n1) as f64
-                };
-                for (a, b) in full.iter().zip(&spared) {
-                    if let (Some(a), Some(b)) = (a, b) {
-                        samples += 1;
-                        differing += usize::from(a.0.lit != b.0.lit);
-                    }
+                        .fold(0.0, f64::max);
+                    worst = worst.max((m_spared - m_full).abs() / brightest.max(1e-12));
+                    pixels += 1;
                 }
-                let (m_full, m_spared) = (mean(&full), mean(&spared));
-                // Against the brightest sample: a wrong sample moves the
-                // mean by at most that over n1².
-                let brightest = full
-                    .iter()
-                    .flatten()
-                    .map(|(x, _, _)| x.rgb.iter().sum::<f64>())
-                    .fold(0.0, f64::max);
-                worst = worst.max((m_spared - m_full).abs() / brightest.max(1e-12));
-                pixels += 1;
             }
         }
+        std::fs::remove_dir_all(&dir).ok();
         assert!(pixels > 20, "only {pixels} shadow-boundary pixels");
         // Tolerances: at most 0.1% of the samples, and no pixel's mean off
         // by more than two of its 256 samples at its brightest.

@@ -1,8 +1,9 @@
 //! `edgeflux render`: the multi-pass CPU renderer.
 //!
 //! Stages: [`scene`] builds the world-space scene (camera, lights,
-//! materials, annotated edges) → [`bvh`] for shadow rays → [`face`], the
-//! rasterised, supersampled face pass → [`crate::edge_pass`], the fillets
+//! materials, annotated edges, and the closed [`solids`] whose back faces
+//! no camera ray reaches first) → [`bvh`] for shadow rays → [`face`], the
+//! rasterised, supersampled face pass (without those back faces) → [`crate::edge_pass`], the fillets
 //! as a luminous wireframe → the composite `edge + face × (1 − cut /
 //! face.A)`, cut the pixel area of the face strips the fillets replace
 //! (plus the fillets' diffuse light, which the edge layer leaves out) →
@@ -13,6 +14,7 @@ pub mod coverage;
 pub mod face;
 pub mod output;
 pub mod scene;
+pub mod solids;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

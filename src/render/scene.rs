@@ -53,6 +53,30 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// The default view of the box [lo, hi]: its bounding sphere framed
+    /// from DEFAULT_VIEW with DEFAULT_YFOV.
+    pub fn default_view(lo: DVec3, hi: DVec3, width: usize, height: usize) -> Camera {
+        let centre = (lo + hi) / 2.0;
+        let radius = ((hi - lo).length() / 2.0).max(1e-9);
+        let dir = DVec3::from_array(DEFAULT_VIEW).normalize();
+        let distance = radius / (DEFAULT_YFOV / 2.0).sin() * 1.05;
+        let back = dir;
+        let right = DVec3::Y.cross(back).try_normalize().unwrap_or(DVec3::X);
+        let up = back.cross(right);
+        Camera {
+            name: "default".into(),
+            eye: centre + dir * distance,
+            right,
+            up,
+            back,
+            projection: Projection::Perspective { yfov: DEFAULT_YFOV },
+            znear: distance * 1e-3,
+            width,
+            height,
+            pixel_scale: Camera::scale_of(Projection::Perspective { yfov: DEFAULT_YFOV }, height),
+        }
+    }
+
     /// Pixels per unit of image-plane coordinate: the focal length in
     /// pixels (perspective) or pixels per world unit (orthographic).
     pub fn scale(&self) -> f64 {
@@ -333,6 +357,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub edges: Vec<WorldEdge>,
+    /// The closed solids among the mesh instances, whose back faces the
+    /// face pass need not rasterise.
+    pub solids: super::solids::Solids,
     /// Scene size (bounding-box diagonal), for tolerances.
     pub extent: f64,
     pub warnings: Vec<String>,
@@ -512,6 +539,7 @@ pub fn build(
     let mut face_normals = Vec::new();
     let mut tri_material = Vec::new();
     let mut edges = Vec::new();
+    let mut solids = super::solids::Solids::default();
     // Edge ids count over the annotated meshes in document order.
     let mut id_base = std::collections::HashMap::new();
     if let Some(stored) = stored {
@@ -566,6 +594,14 @@ pub fn build(
                 tri_material.push(material);
             }
         }
+        solids.add_instance(
+            &positions[first_vertex as usize..],
+            &triangles[first_triangle as usize..]
+                .iter()
+                .map(|t| t.map(|v| v - first_vertex))
+                .collect::<Vec<_>>(),
+            mirrored,
+        );
         // The instance's annotated edges.
         if let Some(s) = stored.and_then(|s| s.iter().find(|s| s.mesh == inst.mesh)) {
             let base = id_base[&inst.mesh];
@@ -638,6 +674,7 @@ pub fn build(
         lights,
         camera,
         edges,
+        solids,
         extent,
         warnings,
         default_lights,
@@ -765,27 +802,8 @@ fn pick_camera(
                 })?,
         ),
     };
-    let centre = (lo + hi) / 2.0;
-    let radius = ((hi - lo).length() / 2.0).max(1e-9);
     let Some((n, c, world)) = chosen else {
-        // Default: frame the bounding sphere from DEFAULT_VIEW.
-        let dir = DVec3::from_array(DEFAULT_VIEW).normalize();
-        let distance = radius / (DEFAULT_YFOV / 2.0).sin() * 1.05;
-        let back = dir;
-        let right = DVec3::Y.cross(back).try_normalize().unwrap_or(DVec3::X);
-        let up = back.cross(right);
-        return Ok(Camera {
-            name: "default".into(),
-            eye: centre + dir * distance,
-            right,
-            up,
-            back,
-            projection: Projection::Perspective { yfov: DEFAULT_YFOV },
-            znear: distance * 1e-3,
-            width,
-            height,
-            pixel_scale: Camera::scale_of(Projection::Perspective { yfov: DEFAULT_YFOV }, height),
-        });
+        return Ok(Camera::default_view(lo, hi, width, height));
     };
     let cam = &doc.root.cameras[c];
     let w = world.as_dmat4();
