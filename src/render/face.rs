@@ -1764,6 +1764,25 @@ mod tests {
         files
     }
 
+    /// A fixture scene's shader, its screen triangles (back faces of closed
+    /// solids left out, as the face pass does) and the list of them all,
+    /// every pixel's candidates in the tests that raster pixel by pixel.
+    fn shader_and_screen(
+        (scene, bvh, prepared): &(Scene, Bvh, Vec<Prepared>),
+    ) -> (Shader<'_>, Vec<ScreenTri>, Vec<u32>) {
+        let screen = screen_triangles(scene, true);
+        let all = (0..screen.len() as u32).collect();
+        (
+            Shader {
+                scene,
+                bvh,
+                prepared,
+            },
+            screen,
+            all,
+        )
+    }
+
     /// [`fixture_files`], the other parts, and a generated assembly of
     /// gears and nuts written into a fresh temporary folder (returned, for
     /// the caller to remove).
@@ -1927,26 +1946,23 @@ mod tests {
     /// pixel's 16 × 16 samples shaded in full: the base mean may be at most
     /// 0.5% of the pixel further off than exact coverage (worst seen 0.30%,
     /// a spot light's falloff across a quad's diagonal), and no further off
-    /// in the sum of squares (×1.1; they are equal here, 2.05e-3 RMS). With
+    /// in the sum of squares (×1.1; they are equal here, 5.05e-3 and
+    /// 5.06e-3 RMS). With
     /// either guard of `continuous_surface` removed the test fails: without
     /// the depth test a face showing between samples puts a pixel 75%
     /// off, without the shared edges a hole 122%. Scenes: the comparison
     /// scenes and the spur gear at 320 × 240; at least 200 pixels must be
-    /// tested (about 94,000 are).
+    /// tested (about 6,700 are; 94,000 were while the back faces of closed
+    /// solids were rasterised, a hidden back face making a pixel mixed).
     #[test]
     fn continuous_pixels_match_exact_coverage() {
         let files = fixture_files();
         let (mut tested, mut worst) = (0usize, 0.0f64);
         let (mut sum_c, mut sum_e, mut worst_e) = (0.0f64, 0.0f64, 0.0f64);
         for path in files {
-            let (scene, bvh, prepared) = fixture_scene(&path, 320, 240);
-            let sh = Shader {
-                scene: &scene,
-                bvh: &bvh,
-                prepared: &prepared,
-            };
-            let screen = screen_triangles(&scene, true);
-            let all: Vec<u32> = (0..screen.len() as u32).collect();
+            let fixture = fixture_scene(&path, 320, 240);
+            let (sh, screen, all) = shader_and_screen(&fixture);
+            let scene = &fixture.0;
             let n = 4;
             for py in 0..scene.camera.height {
                 for px in 0..scene.camera.width {
@@ -1960,8 +1976,7 @@ mod tests {
                         || candidates
                             .iter()
                             .any(|&t| !base.iter().any(|s| s.0 == screen[t as usize].id));
-                    if !several || !continuous_surface(&scene, &screen, &candidates, &base, px, py)
-                    {
+                    if !several || !continuous_surface(scene, &screen, &candidates, &base, px, py) {
                         continue;
                     }
                     let set = PixelSamples {
@@ -2050,14 +2065,9 @@ mod tests {
         let (mut pixels, mut samples, mut differing) = (0, 0, 0);
         let mut worst = 0.0f64;
         for path in &files {
-            let (scene, bvh, prepared) = fixture_scene(path, 160, 120);
-            let sh = Shader {
-                scene: &scene,
-                bvh: &bvh,
-                prepared: &prepared,
-            };
-            let screen = screen_triangles(&scene, true);
-            let all: Vec<u32> = (0..screen.len() as u32).collect();
+            let fixture = fixture_scene(path, 160, 120);
+            let (sh, screen, all) = shader_and_screen(&fixture);
+            let scene = &fixture.0;
             for py in 0..scene.camera.height {
                 for px in 0..scene.camera.width {
                     let base = raster_pixel(&screen, &all, px, py, n0);
