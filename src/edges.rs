@@ -136,6 +136,47 @@ fn face_normal(p: [DVec3; 3], min_height: f64) -> Option<DVec3> {
     Some(cross / twice_area)
 }
 
+/// The half-edges of the `triangles` that `keep` keeps, grouped by
+/// undirected edge: bucket v, `half[start[v]..start[v + 1]]`, holds for
+/// every half-edge whose lower vertex id is v its higher vertex id and
+/// 3·triangle + side (side s joins corners s and s + 1), sorted, so each
+/// run of one higher vertex is one edge with its triangles in order. A
+/// counting sort by the lower vertex (CSR buckets), then a small sort of
+/// each bucket.
+pub(crate) fn half_edges_by_edge(
+    vertex_count: usize,
+    triangles: &[[u32; 3]],
+    keep: impl Fn(usize) -> bool,
+) -> (Vec<u32>, Vec<(u32, u32)>) {
+    let mut start = vec![0u32; vertex_count + 1];
+    for (f, t) in triangles.iter().enumerate() {
+        if keep(f) {
+            for s in 0..3 {
+                start[t[s].min(t[(s + 1) % 3]) as usize + 1] += 1;
+            }
+        }
+    }
+    for v in 0..vertex_count {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let mut half: Vec<(u32, u32)> = vec![(0, 0); start[vertex_count] as usize];
+    for (f, t) in triangles.iter().enumerate() {
+        if keep(f) {
+            for s in 0..3 {
+                let (a, b) = (t[s], t[(s + 1) % 3]);
+                let bucket = &mut fill[a.min(b) as usize];
+                half[*bucket as usize] = (a.max(b), (3 * f + s) as u32);
+                *bucket += 1;
+            }
+        }
+    }
+    for v in 0..vertex_count {
+        half[start[v] as usize..start[v + 1] as usize].sort_unstable();
+    }
+    (start, half)
+}
+
 /// Detect the feature edges of a welded mesh.
 ///
 /// `positions` are the welded positions and `triangles` index them (mesh
@@ -158,37 +199,8 @@ pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOp
         .collect();
     counts.degenerate_triangles = normals.iter().filter(|n| **n == DVec3::ZERO).count();
 
-    // Group the half-edges of every undirected edge: a counting sort by
-    // the lower vertex id (CSR buckets), then a small sort of each bucket
-    // by (higher id, 3·face + slot), so faces come in triangle order.
     let vertex_count = positions.len();
-    let mut start = vec![0u32; vertex_count + 1];
-    for (f, t) in triangles.iter().enumerate() {
-        if normals[f] != DVec3::ZERO {
-            for s in 0..3 {
-                start[t[s].min(t[(s + 1) % 3]) as usize + 1] += 1;
-            }
-        }
-    }
-    for v in 0..vertex_count {
-        start[v + 1] += start[v];
-    }
-    let mut fill = start.clone();
-    let mut half: Vec<(u32, u32)> = vec![(0, 0); start[vertex_count] as usize];
-    for (f, t) in triangles.iter().enumerate() {
-        if normals[f] != DVec3::ZERO {
-            for s in 0..3 {
-                let (a, b) = (t[s], t[(s + 1) % 3]);
-                let bucket = &mut fill[a.min(b) as usize];
-                half[*bucket as usize] = (a.max(b), (3 * f + s) as u32);
-                *bucket += 1;
-            }
-        }
-    }
-    for v in 0..vertex_count {
-        half[start[v] as usize..start[v + 1] as usize].sort_unstable();
-    }
-    drop(fill);
+    let (start, half) = half_edges_by_edge(vertex_count, &triangles, |f| normals[f] != DVec3::ZERO);
 
     let mut neighbours = vec![[NONE; 3]; n];
     let mut is_feature = vec![[false; 3]; n];

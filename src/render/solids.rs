@@ -68,57 +68,43 @@ impl Solids {
         let first = self.solid_of.len();
         self.solid_of.resize(first + triangles.len(), NONE);
         let remap = weld(positions, 0.0).remap;
-        // Welded corners in the order of the corrected winding; None for a
-        // triangle that welding collapses (it has no area and no sides).
-        let corners: Vec<Option<[u32; 3]>> = triangles
+        // Welded corners in the order of the corrected winding; a triangle
+        // that welding collapses has no area and no sides, and is left out.
+        let corners: Vec<[u32; 3]> = triangles
             .iter()
             .map(|t| {
                 let [a, b, c] = t.map(|v| remap[v as usize]);
-                if a == b || b == c || c == a {
-                    return None;
+                if mirrored {
+                    [a, c, b]
+                } else {
+                    [a, b, c]
                 }
-                Some(if mirrored { [a, c, b] } else { [a, b, c] })
             })
             .collect();
-        // Half-edges bucketed by their lower vertex (a counting sort), each
-        // bucket then sorted by (higher vertex, direction, triangle).
+        let kept = |t: usize| {
+            let [a, b, c] = corners[t];
+            a != b && b != c && c != a
+        };
         let vertices = remap.iter().map(|&v| v as usize + 1).max().unwrap_or(0);
-        let mut start = vec![0usize; vertices + 1];
-        for w in corners.iter().flatten() {
-            for s in 0..3 {
-                start[w[s].min(w[(s + 1) % 3]) as usize + 1] += 1;
-            }
-        }
-        for v in 0..vertices {
-            start[v + 1] += start[v];
-        }
-        let mut fill = start.clone();
-        let mut half = vec![(0u32, false, 0u32); start[vertices]];
-        for (t, w) in corners.iter().enumerate() {
-            let Some(w) = w else { continue };
-            for s in 0..3 {
-                let (a, b) = (w[s], w[(s + 1) % 3]);
-                let slot = &mut fill[a.min(b) as usize];
-                half[*slot] = (a.max(b), a < b, t as u32);
-                *slot += 1;
-            }
-        }
-        drop(fill);
+        let (start, half) = crate::edges::half_edges_by_edge(vertices, &corners, kept);
         let mut parent: Vec<u32> = (0..triangles.len() as u32).collect();
         let mut open = vec![false; triangles.len()];
         for v in 0..vertices {
-            let bucket = &mut half[start[v]..start[v + 1]];
-            bucket.sort_unstable();
+            let bucket = &half[start[v] as usize..start[v + 1] as usize];
             // Each run of one higher vertex is one undirected edge: closed
-            // and consistently wound when it is exactly one half-edge each
-            // way.
+            // and consistently wound when it is exactly two half-edges, one
+            // each way (the one that starts at the lower vertex v, and the
+            // other).
             for run in bucket.chunk_by(|x, y| x.0 == y.0) {
-                if run.len() == 2 && run[0].1 != run[1].1 {
-                    let (ra, rb) = (root(&mut parent, run[0].2), root(&mut parent, run[1].2));
+                let from_lower =
+                    |h: &(u32, u32)| corners[h.1 as usize / 3][h.1 as usize % 3] == v as u32;
+                if run.len() == 2 && from_lower(&run[0]) != from_lower(&run[1]) {
+                    let (ta, tb) = (run[0].1 / 3, run[1].1 / 3);
+                    let (ra, rb) = (root(&mut parent, ta), root(&mut parent, tb));
                     parent[ra.max(rb) as usize] = ra.min(rb);
                 } else {
                     for h in run {
-                        open[h.2 as usize] = true;
+                        open[h.1 as usize / 3] = true;
                     }
                 }
             }
@@ -134,8 +120,8 @@ impl Solids {
         }
         let mut piece_of = vec![NONE; triangles.len()];
         let mut pieces: Vec<Piece> = Vec::new();
-        for (t, w) in corners.iter().enumerate() {
-            if w.is_none() {
+        for t in 0..triangles.len() {
+            if !kept(t) {
                 continue;
             }
             let r = root(&mut parent, t as u32) as usize;
@@ -170,8 +156,8 @@ impl Solids {
             self.outward.push(piece.volume.signum());
             self.bounds.push((piece.lo, piece.hi));
         }
-        for (t, w) in corners.iter().enumerate() {
-            if w.is_some() {
+        for t in 0..triangles.len() {
+            if kept(t) {
                 let r = root(&mut parent, t as u32) as usize;
                 self.solid_of[first + t] = solid_of_piece[piece_of[r] as usize];
             }
