@@ -444,14 +444,10 @@ pub(super) fn visible_beside(
     }
     // A surface coplanar with an own face, seen from its front, is the
     // blend's own neighbourhood (a face split into several triangles).
-    let n = scene.face_normals[tri as usize].as_dvec3();
     let p = scene.positions[scene.triangles[tri as usize][0] as usize].as_dvec3();
     let view = scene.camera.view_direction(p);
-    own.iter().any(|&(_, normal)| {
-        let aligned = n.dot(normal).abs() > 1.0 - 1e-6;
-        let in_plane = (p - anchor).dot(normal).abs() <= 1e-6 * scene.extent;
-        aligned && in_plane && normal.dot(view) > 0.0
-    })
+    own.iter()
+        .any(|&(_, normal)| scene.in_plane(tri, normal, anchor) && normal.dot(view) > 0.0)
 }
 
 /// K = |n_s·J m| / |T × V| at world point `x` for edge direction `t_dir`

@@ -568,15 +568,9 @@ fn one_plane(scene: &Scene, a: u32, b: u32) -> bool {
     if a == u32::MAX || b == u32::MAX {
         return false;
     }
-    let (na, nb) = (
-        scene.face_normals[a as usize].as_dvec3(),
-        scene.face_normals[b as usize].as_dvec3(),
-    );
-    if na.dot(nb) < 1.0 - 1e-6 {
-        return false;
-    }
-    let corner = |t: u32| scene.positions[scene.triangles[t as usize][0] as usize].as_dvec3();
-    na.dot(corner(b) - corner(a)).abs() <= 1e-6 * scene.extent
+    let na = scene.face_normals[a as usize].as_dvec3();
+    let corner = scene.positions[scene.triangles[a as usize][0] as usize].as_dvec3();
+    scene.in_plane(b, na, corner) && na.dot(scene.face_normals[b as usize].as_dvec3()) > 0.0
 }
 
 /// Lights (by index modulo this) that keep their own last occluder.
@@ -857,14 +851,9 @@ fn continuous_surface(
         }
     }
     let ids = &ids[..count];
-    let first = ids[0] as usize;
-    let (material, front) = (scene.tri_material[first], {
-        let corner = scene.positions[scene.triangles[first][0] as usize].as_dvec3();
-        scene.face_normals[first]
-            .as_dvec3()
-            .dot(scene.camera.view_direction(corner))
-            > 0.0
-    });
+    let material = scene.tri_material[ids[0] as usize];
+    // How T's first screen triangle faces the camera; the others must alike.
+    let mut front = None;
     let mut members = [0u32; 2 * CONTINUOUS_MAX];
     let mut held = 0;
     let (fx, fy) = (px as f64, py as f64);
@@ -873,7 +862,7 @@ fn continuous_surface(
     for &c in candidates {
         let st = &screen[c as usize];
         if ids.contains(&st.id) {
-            if held == members.len() || st.front != front {
+            if held == members.len() || *front.get_or_insert(st.front) != st.front {
                 return false;
             }
             if scene.tri_material[st.id as usize] != material {

@@ -367,6 +367,19 @@ pub struct Scene {
     pub default_lights: bool,
 }
 
+impl Scene {
+    /// Whether triangle `tri` lies in the plane through `point` of unit
+    /// normal `normal`, facing either way: its normal within 1e-6 in
+    /// cosine of ±`normal` (about 0.08°, the normals being float32) and
+    /// its first corner within 1e-6 of the scene's size off the plane.
+    /// Another piece of a flat face passes.
+    pub fn in_plane(&self, tri: u32, normal: DVec3, point: DVec3) -> bool {
+        let n = self.face_normals[tri as usize].as_dvec3();
+        let p = self.positions[self.triangles[tri as usize][0] as usize].as_dvec3();
+        n.dot(normal).abs() > 1.0 - 1e-6 && (p - point).dot(normal).abs() <= 1e-6 * self.extent
+    }
+}
+
 /// How to pick the camera.
 #[derive(Clone, Debug, Default)]
 pub enum CameraChoice {
