@@ -403,18 +403,10 @@ pub(crate) fn clip_to_pixels(
     }
 }
 
-/// Whether the fillet point `x` (camera depth `depth`, screen (sx, sy))
-/// of edge `e` is visible in the face pass's buffers.
-fn visible(
-    scene: &Scene,
-    faces: &FaceBuffers,
-    e: &WorldEdge,
-    sx: f64,
-    sy: f64,
-    depth: f64,
-) -> bool {
-    let own = [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))];
-    visible_beside(scene, faces, &own, e.p0, (sx, sy, depth))
+/// Edge `e`'s own two faces for [`visible_beside`]: (triangle id, plane
+/// normal), face A's normal U and face B's N(φ1).
+fn own_faces(e: &WorldEdge) -> [(u32, DVec3); 2] {
+    [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))]
 }
 
 /// Whether a point of a blend (screen position and camera depth `at`) is
@@ -491,6 +483,11 @@ fn draw_edge(
     trim: [f64; 2],
 ) -> Vec<Splat> {
     let cam = &scene.camera;
+    // Whether the fillet point at screen (sx, sy) and camera depth `depth`
+    // is visible in the face pass's buffers (its own faces found once).
+    let own = own_faces(e);
+    let visible =
+        |sx: f64, sy: f64, depth: f64| visible_beside(scene, faces, &own, e.p0, (sx, sy, depth));
     let mut out = EdgeSplats::new();
     let axis = e.p1 - e.p0;
     let len = axis.length();
@@ -564,17 +561,17 @@ fn draw_edge(
     let centre_normals: Vec<DVec3> = (0..slices)
         .map(|s| normal(0.5 * (bounds[s] + bounds[s + 1])))
         .collect();
-    let bound_normals: Vec<DVec3> = bounds.iter().map(|&b| normal(b)).collect();
-    // M(φ) = sin φ U − cos φ W at the bounds, the antiderivative of N(φ):
-    // a slice that faces the viewer at both bounds (so throughout, being
-    // shorter than π) has ∫ N·V dφ = V·(M(hi) − M(lo)).
-    let bound_antiderivatives: Vec<DVec3> = bounds
+    // At the bounds N(φ) = cos φ U + sin φ W, and M(φ) = sin φ U − cos φ W,
+    // the antiderivative of N(φ): a slice that faces the viewer at both
+    // bounds (so throughout, being shorter than π) has
+    // ∫ N·V dφ = V·(M(hi) − M(lo)). One sine and cosine per bound serve both.
+    let (bound_normals, bound_antiderivatives): (Vec<DVec3>, Vec<DVec3>) = bounds
         .iter()
         .map(|&b| {
             let (sin, cos) = super::trig::sin_cos(b);
-            sin * e.u - cos * e.w
+            (cos * e.u + sin * e.w, sin * e.u - cos * e.w)
         })
-        .collect();
+        .unzip();
     let facing_width = |s: usize, v: DVec3| {
         if bound_normals[s].dot(v) >= 0.0 && bound_normals[s + 1].dot(v) >= 0.0 {
             v.dot(bound_antiderivatives[s + 1] - bound_antiderivatives[s])
@@ -782,7 +779,7 @@ fn draw_edge(
             .iter()
             .map(|&n| {
                 cam.project(at(n, t))
-                    .is_some_and(|(sx, sy, depth)| visible(scene, faces, e, sx, sy, depth))
+                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
             })
             .collect();
         step_list.push(Step {
@@ -1031,7 +1028,7 @@ fn draw_edge(
                 let Some((sx, sy, depth)) = cam.project(at(t)) else {
                     continue;
                 };
-                if !visible(scene, faces, e, sx, sy, depth) {
+                if !visible(sx, sy, depth) {
                     continue;
                 }
                 let (Some(a), Some(b)) = (cam.project(at(t_start)), cam.project(at(t_end))) else {
