@@ -155,7 +155,10 @@ impl Bvh {
     ) -> bool {
         let o = origin.as_vec3();
         let d = dir.as_vec3();
-        let inv = Vec3::ONE / d;
+        // Clamped to finite values, so that the slab tests never meet
+        // 0 × ∞ (a ray along a slab's plane from on it): NaN-free, they
+        // can take the plain one-instruction min and max.
+        let inv = (Vec3::ONE / d).clamp(Vec3::splat(-MAX_INVERSE), Vec3::splat(MAX_INVERSE));
         let t_max = t_max.min(f32::MAX as f64) as f32;
         let k = last.0 as usize;
         if k < self.corners.len()
@@ -186,8 +189,9 @@ impl Bvh {
                     (node.lo[2][lane] - o.z) * inv.z,
                     (node.hi[2][lane] - o.z) * inv.z,
                 );
-                let near = tx0.min(tx1).max(ty0.min(ty1)).max(tz0.min(tz1)).max(0.0);
-                let far = tx0.max(tx1).min(ty0.max(ty1)).min(tz0.max(tz1)).min(t_max);
+                let (lo, hi) = (min(tx0, tx1), max(tx0, tx1));
+                let near = max(max(max(lo, min(ty0, ty1)), min(tz0, tz1)), 0.0);
+                let far = min(min(min(hi, max(ty0, ty1)), max(tz0, tz1)), t_max);
                 *enter = near <= far * (1.0 + 4.0 * f32::EPSILON);
             }
             for lane in 0..4 {
@@ -214,6 +218,33 @@ impl Bvh {
             }
         }
         false
+    }
+}
+
+/// The largest reciprocal direction component a slab test uses (a
+/// direction component under 1e-30 counts as parallel to the slab: with
+/// coordinates differing by at least a float32 step of the scene, the
+/// slab's t then lies beyond any other's).
+const MAX_INVERSE: f32 = 1e30;
+
+/// The smaller of two NaN-free floats (`f32::min` also orders NaN, which
+/// costs more instructions in the slab tests).
+#[inline(always)]
+fn min(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The larger of two NaN-free floats.
+#[inline(always)]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
     }
 }
 
