@@ -36,6 +36,8 @@
 //! corner is a rolling ball's ([`super::corner`]), they end where its
 //! patch begins instead, and the patch is drawn.
 
+use std::cell::Cell;
+
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -422,6 +424,25 @@ pub(super) fn visible_beside(
     anchor: DVec3,
     at: (f64, f64, f64),
 ) -> bool {
+    visible_beside_remembering(scene, faces, own, anchor, at, &Cell::new(NOT_SEEN))
+}
+
+/// No triangle judged yet, for [`visible_beside_remembering`].
+const NOT_SEEN: (u32, bool) = (u32::MAX, false);
+
+/// [`visible_beside`], remembering in `last` the last triangle whose
+/// coplanarity with the own faces was judged, and the verdict: the points
+/// of one blend, a fraction of a face sample apart, mostly meet the same
+/// triangle. The answer is the same whatever `last` holds from earlier
+/// calls with the same `own` and `anchor`.
+pub(super) fn visible_beside_remembering(
+    scene: &Scene,
+    faces: &FaceBuffers,
+    own: &[(u32, DVec3)],
+    anchor: DVec3,
+    at: (f64, f64, f64),
+    last: &Cell<(u32, bool)>,
+) -> bool {
     let (sx, sy, depth) = at;
     if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
         return false;
@@ -434,12 +455,19 @@ pub(super) fn visible_beside(
     if seen >= depth * (1.0 - 1e-6) {
         return true;
     }
+    let (last_tri, last_coplanar) = last.get();
+    if last_tri == tri {
+        return last_coplanar;
+    }
     // A surface coplanar with an own face, seen from its front, is the
     // blend's own neighbourhood (a face split into several triangles).
     let p = scene.positions[scene.triangles[tri as usize][0] as usize].as_dvec3();
     let view = scene.camera.view_direction(p);
-    own.iter()
-        .any(|&(_, normal)| scene.in_plane(tri, normal, anchor) && normal.dot(view) > 0.0)
+    let coplanar = own
+        .iter()
+        .any(|&(_, normal)| scene.in_plane(tri, normal, anchor) && normal.dot(view) > 0.0);
+    last.set((tri, coplanar));
+    coplanar
 }
 
 /// K = |n_s·J m| / |T × V| at world point `x` for edge direction `t_dir`
@@ -485,9 +513,10 @@ fn draw_edge(
     let cam = &scene.camera;
     // Whether the fillet point at screen (sx, sy) and camera depth `depth`
     // is visible in the face pass's buffers (its own faces found once).
-    let own = own_faces(e);
-    let visible =
-        |sx: f64, sy: f64, depth: f64| visible_beside(scene, faces, &own, e.p0, (sx, sy, depth));
+    let (own, last_judged) = (own_faces(e), Cell::new(NOT_SEEN));
+    let visible = |sx: f64, sy: f64, depth: f64| {
+        visible_beside_remembering(scene, faces, &own, e.p0, (sx, sy, depth), &last_judged)
+    };
     let mut out = EdgeSplats::new();
     let axis = e.p1 - e.p0;
     let len = axis.length();
@@ -1199,6 +1228,70 @@ mod tests {
                 .iter()
                 .all(|&s| (s - 1.0 / n as f64).abs() < 1e-12));
         }
+    }
+
+    /// Remembering the last triangle judged against an edge's own faces
+    /// changes the work, not the answer: at points near every edge of the
+    /// comparison scenes (screen positions within a pixel of its
+    /// projection, depths 2% either side of it), one memory per edge, as
+    /// the edge pass keeps it, answers as `visible_beside` does. Some of
+    /// the points must be hidden and some not, so both answers are tried.
+    #[test]
+    fn remembered_coplanarity_never_changes_visibility() {
+        use crate::render::scene::{build, CameraChoice};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut rng = crate::test_rng::XorShift::new(0x5DEE_CE66_D1CE_4E5B);
+        let (mut total, mut hidden, mut remembered) = (0usize, 0usize, 0usize);
+        for name in [
+            "cube_four_lights",
+            "box_subpixel",
+            "l_bracket_sun",
+            "hex_prism",
+            "spot_dielectric",
+        ] {
+            let path = root.join(format!("fixtures/comparison/{name}.glb"));
+            let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
+            let annotation = crate::annotate(&loaded, &Default::default()).expect("annotates");
+            let stored = crate::render::annotation_to_stored(&annotation);
+            let scene = build(&loaded, Some(&stored), &CameraChoice::First, 160, 120)
+                .expect("scene builds");
+            let bvh = Bvh::build(&scene.positions, &scene.triangles);
+            let prepared: Vec<Prepared> = scene
+                .materials
+                .iter()
+                .map(|m| m.prepare(crate::shade::principled::Model::Principled))
+                .collect();
+            let faces = crate::render::face::render_faces(
+                &scene,
+                &bvh,
+                &prepared,
+                Default::default(),
+                &indicatif::ProgressBar::hidden(),
+            );
+            for e in &scene.edges {
+                let (own, last) = (own_faces(e), Cell::new(NOT_SEEN));
+                for _ in 0..64 {
+                    let p = e.p0 + (e.p1 - e.p0) * rng.unit();
+                    let Some((sx, sy, depth)) = scene.camera.project(p) else {
+                        continue;
+                    };
+                    let at = (
+                        sx + 2.0 * rng.unit() - 1.0,
+                        sy + 2.0 * rng.unit() - 1.0,
+                        depth * (0.98 + 0.04 * rng.unit()),
+                    );
+                    let plain = visible_beside(&scene, &faces, &own, e.p0, at);
+                    let before = last.get();
+                    let kept = visible_beside_remembering(&scene, &faces, &own, e.p0, at, &last);
+                    assert_eq!(plain, kept, "{name}: edge {} at {at:?}", e.id);
+                    total += 1;
+                    hidden += usize::from(!plain);
+                    remembered += usize::from(before != NOT_SEEN && before == last.get());
+                }
+            }
+        }
+        eprintln!("{total} points, {hidden} hidden, {remembered} with the memory unchanged");
+        assert!(hidden > 0 && hidden < total, "{hidden} of {total} hidden");
     }
 
     #[test]

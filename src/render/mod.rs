@@ -268,7 +268,9 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
 }
 
 /// The in-memory form of a fresh annotation, as [`crate::stored`] reads it.
-fn annotation_to_stored(annotation: &crate::Annotation) -> Vec<crate::stored::StoredMesh> {
+pub(crate) fn annotation_to_stored(
+    annotation: &crate::Annotation,
+) -> Vec<crate::stored::StoredMesh> {
     annotation
         .meshes
         .iter()
