@@ -63,7 +63,10 @@ pub fn visible_range(sweep: &Sweep, l: DVec3, v: DVec3) -> Option<(f64, f64)> {
 /// width `width` in φ: a, b, the peak and peak ± width·(1, 2, 4, …), the
 /// ones inside (a, b), unsorted.
 pub fn peak_cuts(a: f64, b: f64, peak: f64, width: f64) -> Vec<f64> {
-    let mut cuts = vec![a, b];
+    // Room for the usual count of cuts (the peak's steps, then the ends'
+    // and the table kinks that the caller adds).
+    let mut cuts = Vec::with_capacity(32);
+    cuts.extend([a, b]);
     let mut step = 0.0;
     for k in 0..40 {
         for p in [peak - step, peak + step] {

@@ -164,7 +164,7 @@ pub(super) struct EdgeSplats {
 impl EdgeSplats {
     pub(super) fn new() -> Self {
         EdgeSplats {
-            splats: Vec::new(),
+            splats: Vec::with_capacity(16),
             step_start: 0,
         }
     }
@@ -612,7 +612,9 @@ fn draw_edge(
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
-    let (mut pieces, mut last_pieces) = (Vec::new(), Vec::new());
+    // Room for the pixels a line piece usually crosses, and for a small
+    // edge's splats: most edges then allocate each once.
+    let (mut pieces, mut last_pieces) = (Vec::with_capacity(8), Vec::with_capacity(8));
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
     // (without the factor r), and where in the slice the specular flux
