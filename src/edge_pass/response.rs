@@ -34,7 +34,12 @@ use crate::shade::principled::{view_kinks, Model, Prepared};
 const MAX_NODES: usize = 16;
 /// The error each piece's rule is chosen for, relative to the integrand's
 /// scale there.
-const PIECE_TOLERANCE: f64 = 1e-8;
+const PIECE_TOLERANCE: f64 = 1e-6;
+/// The tables' kinks of N·V are cut within this many of the lobe's widths
+/// of its peak, the widths taken from the peak to the nearest point of the
+/// visible range: where the peak lies outside the range the integrand there
+/// is all lobe tail, and the kinks nearest the peak carry its error.
+const KINK_REACH: f64 = 4.0;
 
 /// Gauss–Legendre rules of 1..=MAX_NODES nodes on [0, 1].
 fn rules() -> &'static [Vec<(f64, f64)>] {
@@ -286,11 +291,14 @@ pub fn slice_responses_along(
     } / len_h.max(1e-9);
     // Breakpoints over [a, b]: the peak and geometric steps out from it.
     let mut cuts = super::integral::peak_cuts(a, b, peak, width);
-    // Table kinks of N·V within four lobe widths of the peak: only nodes
-    // inside the range N·V takes there need their crossing solved.
+    // Table kinks of N·V within KINK_REACH lobe widths of the peak (from
+    // the peak to the range's nearest point): only nodes inside the range
+    // N·V takes there need their crossing solved.
     let (phi_v, len_v) = across(u, w, v);
     let centre_v = unwrap_near(phi_v, 0.5 * (a + b));
-    let (lo_p, hi_p) = ((peak - 4.0 * width).max(a), (peak + 4.0 * width).min(b));
+    let nearest = peak.clamp(a, b);
+    let reach = KINK_REACH * (width * width + (nearest - peak).powi(2)).sqrt();
+    let (lo_p, hi_p) = ((peak - reach).max(a), (peak + reach).min(b));
     let nv_at = |p: f64| len_v * (p - centre_v).cos();
     let mut mu_lo = nv_at(lo_p).min(nv_at(hi_p));
     let mu_hi = if lo_p <= centre_v && centre_v <= hi_p {
@@ -305,7 +313,7 @@ pub fn slice_responses_along(
         if k > 0.0 && k < len_v {
             let off = (k / len_v).acos();
             for p in [centre_v - off, centre_v + off] {
-                if p > a && p < b && (p - peak).abs() < 4.0 * width {
+                if p > a && p < b && (p - peak).abs() < reach {
                     cuts.push(p);
                 }
             }
@@ -590,10 +598,10 @@ mod tests {
     /// The renderer's sweep integral, with each piece's Gauss–Legendre
     /// order chosen from the lobe's poles, against adaptive Gauss–Kronrod
     /// of the same integrand: over roughness 0.05–1, turning angles
-    /// 10°–170° and 36 light/view pairs, split into five slices. The bound
-    /// is the one `slices_sum_to_a_fine_quadrature` holds the cut policy to
-    /// (table kinks far from the peak are not cut, 1e-4); the worst case is
-    /// printed.
+    /// 10°–170° and 36 light/view pairs, split into five slices: within
+    /// 1e-5, the φ-integral's required accuracy (measured 3.8e-6; the
+    /// tables' kinks far from the peak, which are not cut, are most of
+    /// it). The worst case is printed.
     #[test]
     fn sweep_matches_adaptive_quadrature() {
         use crate::edge_pass::integral::tests::adaptive;
@@ -628,7 +636,7 @@ mod tests {
         }
         assert!(checked > 300, "only {checked} configurations lit");
         eprintln!("sweep integral: worst relative error {worst:e} over {checked} configurations");
-        assert!(worst <= 1e-4, "worst relative error {worst:e}");
+        assert!(worst <= 1e-5, "worst relative error {worst:e}");
     }
 
     /// Each slice's share, not only their sum: the renderer cuts a sweep
