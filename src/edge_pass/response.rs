@@ -12,8 +12,9 @@
 //! Quadrature: Gauss–Legendre on pieces cut at the lobe's peak φ_H and at
 //! φ_H ± w·2^k (w = α/|H⊥| the lobe's width), at geometric steps from the
 //! ends of the visible range, and where N·V crosses a node of the BSDF's
-//! tables near the peak; each piece's order comes from its distance to the
-//! integrand's singularities. Slice bounds are not cuts: a piece that they
+//! tables within `KINK_REACH` lobe widths of the peak (measured to the
+//! visible range's nearest point); each piece's order comes from its
+//! distance to the integrand's singularities. Slice bounds are not cuts: a piece that they
 //! cross is split by integrating its interpolating polynomial at the
 //! rule's nodes (a Legendre series). For the cos^k lobe the specular part
 //! is the closed form of [`super::blinn`].
