@@ -14,9 +14,9 @@
 //! ends of the visible range, and where N·V crosses a node of the BSDF's
 //! tables within `KINK_REACH` lobe widths of the peak (measured to the
 //! visible range's nearest point); each piece's order comes from its
-//! distance to the integrand's singularities. Slice bounds are not cuts: a piece that they
-//! cross is split by integrating its interpolating polynomial at the
-//! rule's nodes (a Legendre series). For the cos^k lobe the specular part
+//! distance to the integrand's singularities. Slice bounds are not cuts: a
+//! piece that they cross is split by integrating its interpolating
+//! polynomial at the rule's nodes (a Legendre series). For the cos^k lobe the specular part
 //! is the closed form of [`super::blinn`].
 
 use std::f64::consts::PI;
