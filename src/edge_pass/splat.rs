@@ -1240,7 +1240,6 @@ mod tests {
     /// the points must be hidden and some not, so both answers are tried.
     #[test]
     fn remembered_coplanarity_never_changes_visibility() {
-        use crate::render::scene::{build, CameraChoice};
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut rng = crate::test_rng::XorShift::new(0x5DEE_CE66_D1CE_4E5B);
         let (mut total, mut hidden, mut remembered) = (0usize, 0usize, 0usize);
@@ -1252,17 +1251,8 @@ mod tests {
             "spot_dielectric",
         ] {
             let path = root.join(format!("fixtures/comparison/{name}.glb"));
-            let loaded = crate::load::load(&path, &Default::default()).expect("fixture loads");
-            let annotation = crate::annotate(&loaded, &Default::default()).expect("annotates");
-            let stored = crate::render::annotation_to_stored(&annotation);
-            let scene = build(&loaded, Some(&stored), &CameraChoice::First, 160, 120)
-                .expect("scene builds");
-            let bvh = Bvh::build(&scene.positions, &scene.triangles);
-            let prepared: Vec<Prepared> = scene
-                .materials
-                .iter()
-                .map(|m| m.prepare(crate::shade::principled::Model::Principled))
-                .collect();
+            let (scene, bvh, prepared) =
+                crate::render::face::tests::scene_of(&path, 160, 120, true);
             let faces = crate::render::face::render_faces(
                 &scene,
                 &bvh,

@@ -1707,7 +1707,7 @@ pub fn render_faces(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A fixture scene at width × height (its first camera, or the default
@@ -1718,10 +1718,26 @@ mod tests {
         width: usize,
         height: usize,
     ) -> (Scene, Bvh, Vec<Prepared>) {
+        scene_of(path, width, height, false)
+    }
+
+    /// [`fixture_scene`], its feature edges annotated in memory with the
+    /// default settings when `annotated` (as `edgeflux render` does for a
+    /// file without annotations).
+    pub(crate) fn scene_of(
+        path: &std::path::Path,
+        width: usize,
+        height: usize,
+        annotated: bool,
+    ) -> (Scene, Bvh, Vec<Prepared>) {
         let loaded = crate::load::load(path, &Default::default()).expect("fixture loads");
+        let stored = annotated.then(|| {
+            let annotation = crate::annotate(&loaded, &Default::default()).expect("annotates");
+            crate::render::annotation_to_stored(&annotation)
+        });
         let scene = super::super::scene::build(
             &loaded,
-            None,
+            stored.as_deref(),
             &super::super::scene::CameraChoice::First,
             width,
             height,
