@@ -36,7 +36,11 @@
 
 use glam::{DMat3, DVec3};
 
-use super::splat::{face_b_normal, visible_beside, EdgeSplats, EndsByVertex, Splat};
+use std::cell::Cell;
+
+use super::splat::{
+    face_b_normal, visible_beside_remembering, EdgeSplats, EndsByVertex, Splat, NOT_SEEN,
+};
 use crate::render::bvh::Bvh;
 use crate::render::coverage::{area, HalfPlane, Polygon};
 use crate::render::face::FaceBuffers;
@@ -78,7 +82,7 @@ pub struct Corner {
 }
 
 impl Corner {
-    /// The patch's own faces, as [`visible_beside`] takes them.
+    /// The patch's own faces, as [`visible_beside_remembering`] takes them.
     fn own(&self) -> [(u32, DVec3); 3] {
         [0, 1, 2].map(|i| (self.tris[i], self.normals[i]))
     }
@@ -251,7 +255,8 @@ pub(super) fn draw_corner(
     }
     let material = &prepared[corner.material as usize];
     let [n1, n2, n3] = corner.normals;
-    let own = corner.own();
+    // The patch's own faces, and the last triangle judged against them.
+    let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
     let eps = 1e-6 * scene.extent;
 
     // N lies in the spherical triangle when it is on the inner side of
@@ -360,7 +365,7 @@ pub(super) fn draw_corner(
         let Some(at) = cam.project(centre + r * n) else {
             continue;
         };
-        if !visible_beside(scene, faces, &own, corner.vertex, at) {
+        if !visible_beside_remembering(scene, faces, &own, corner.vertex, at, &last_judged) {
             continue;
         }
         let corners = t.map(|p| screen(centre + r * p.normalize()));
@@ -403,7 +408,8 @@ pub(super) fn draw_corner(
                 let Some(at) = cam.project(at_uv(u + 0.5 * du, v + 0.5 * du)) else {
                     continue;
                 };
-                if !visible_beside(scene, faces, &own, corner.vertex, at) {
+                if !visible_beside_remembering(scene, faces, &own, corner.vertex, at, &last_judged)
+                {
                     continue;
                 }
                 let cell = [(u, v), (u + du, v), (u + du, v + du), (u, v + du)]

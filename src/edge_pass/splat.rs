@@ -405,36 +405,25 @@ pub(crate) fn clip_to_pixels(
     }
 }
 
-/// Edge `e`'s own two faces for [`visible_beside`]: (triangle id, plane
+/// Edge `e`'s own two faces for [`visible_beside_remembering`]: (triangle id, plane
 /// normal), face A's normal U and face B's N(φ1).
 fn own_faces(e: &WorldEdge) -> [(u32, DVec3); 2] {
     [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))]
 }
+
+/// No triangle judged yet, for [`visible_beside_remembering`].
+pub(super) const NOT_SEEN: (u32, bool) = (u32::MAX, false);
 
 /// Whether a point of a blend (screen position and camera depth `at`) is
 /// visible in the face pass's buffers, beside its own faces `own`
 /// (triangle id, plane normal; every plane passes through `anchor`): the
 /// blend is hidden only when the nearest sample sees a surface that is
 /// neither of them nor coplanar with one (seen from its front) and lies
-/// nearer than the point.
-pub(super) fn visible_beside(
-    scene: &Scene,
-    faces: &FaceBuffers,
-    own: &[(u32, DVec3)],
-    anchor: DVec3,
-    at: (f64, f64, f64),
-) -> bool {
-    visible_beside_remembering(scene, faces, own, anchor, at, &Cell::new(NOT_SEEN))
-}
-
-/// No triangle judged yet, for [`visible_beside_remembering`].
-const NOT_SEEN: (u32, bool) = (u32::MAX, false);
-
-/// [`visible_beside`], remembering in `last` the last triangle whose
-/// coplanarity with the own faces was judged, and the verdict: the points
-/// of one blend, a fraction of a face sample apart, mostly meet the same
-/// triangle. The answer is the same whatever `last` holds from earlier
-/// calls with the same `own` and `anchor`.
+/// nearer than the point. `last` remembers the last triangle whose
+/// coplanarity with the own faces was judged, and the verdict (start it
+/// at [`NOT_SEEN`]): the points of one blend, a fraction of a face sample
+/// apart, mostly meet the same triangle. The answer is the same whatever
+/// `last` holds from earlier calls with the same `own` and `anchor`.
 pub(super) fn visible_beside_remembering(
     scene: &Scene,
     faces: &FaceBuffers,
@@ -1236,7 +1225,7 @@ mod tests {
     /// changes the work, not the answer: at points near every edge of the
     /// comparison scenes (screen positions within a pixel of its
     /// projection, depths 2% either side of it), one memory per edge, as
-    /// the edge pass keeps it, answers as `visible_beside` does. Some of
+    /// the edge pass keeps it, answers as a fresh memory at every point does. Some of
     /// the points must be hidden and some not, so both answers are tried.
     #[test]
     fn remembered_coplanarity_never_changes_visibility() {
@@ -1272,7 +1261,8 @@ mod tests {
                         sy + 2.0 * rng.unit() - 1.0,
                         depth * (0.98 + 0.04 * rng.unit()),
                     );
-                    let plain = visible_beside(&scene, &faces, &own, e.p0, at);
+                    let fresh = Cell::new(NOT_SEEN);
+                    let plain = visible_beside_remembering(&scene, &faces, &own, e.p0, at, &fresh);
                     let before = last.get();
                     let kept = visible_beside_remembering(&scene, &faces, &own, e.p0, at, &last);
                     assert_eq!(plain, kept, "{name}: edge {} at {at:?}", e.id);
