@@ -10,14 +10,15 @@
 //! S_e = (I r / d²) K Q, K the projection factor (physics notes §2).
 //!
 //! Quadrature: Gauss–Legendre on pieces cut at the lobe's peak φ_H and at
-//! φ_H ± w·2^k (w = α/|H⊥| the lobe's width), at geometric steps from the
-//! ends of the visible range, and where N·V crosses a node of the BSDF's
-//! tables within `KINK_REACH` lobe widths of the peak (measured to the
-//! visible range's nearest point); each piece's order comes from its
-//! distance to the integrand's singularities. Slice bounds are not cuts: a
-//! piece that they cross is split by integrating its interpolating
-//! polynomial at the rule's nodes (a Legendre series). For the cos^k lobe the specular part
-//! is the closed form of [`super::blinn`].
+//! φ_H ± w·2^k (w = α/|H⊥| the lobe's width), and at geometric steps from
+//! the ends of the visible range; each piece's order comes from its
+//! distance to the integrand's singularities. No cuts are needed where N·V
+//! crosses the albedo table's nodes, because the BSDF reads that table
+//! through a C² spline (`shade::principled`); the Fresnel factor's table,
+//! read linearly, weighs only the diffuse part. Slice bounds are not cuts:
+//! a piece that they cross is split by integrating its interpolating
+//! polynomial at the rule's nodes (a Legendre series). For the cos^k lobe
+//! the specular part is the closed form of [`super::blinn`].
 
 use std::f64::consts::PI;
 use std::sync::OnceLock;
@@ -29,18 +30,14 @@ use super::cosines::Cosines;
 use super::integral::{visible_range, Sweep};
 use super::trig::sin_cos;
 use crate::shade::ggx;
-use crate::shade::principled::{view_kinks, Model, Prepared};
+use crate::shade::principled::{Model, Prepared};
 
 /// Most Gauss–Legendre nodes on one piece.
 const MAX_NODES: usize = 16;
 /// The error each piece's rule is chosen for, relative to the integrand's
-/// scale there.
-const PIECE_TOLERANCE: f64 = 1e-6;
-/// The tables' kinks of N·V are cut within this many of the lobe's widths
-/// of its peak, the widths taken from the peak to the nearest point of the
-/// visible range: where the peak lies outside the range the integrand there
-/// is all lobe tail, and the kinks nearest the peak carry its error.
-const KINK_REACH: f64 = 4.0;
+/// scale there (the sweep then meets 1e-5 with a margin of 50: see
+/// `sweep_matches_adaptive_quadrature`).
+const PIECE_TOLERANCE: f64 = 1e-5;
 
 /// Gauss–Legendre rules of 1..=MAX_NODES nodes on [0, 1].
 fn rules() -> &'static [Vec<(f64, f64)>] {
@@ -292,40 +289,15 @@ pub fn slice_responses_along(
     } / len_h.max(1e-9);
     // Breakpoints over [a, b]: the peak and geometric steps out from it.
     let mut cuts = super::integral::peak_cuts(a, b, peak, width);
-    // Table kinks of N·V within KINK_REACH lobe widths of the peak (from
-    // the peak to the range's nearest point): only nodes inside the range
-    // N·V takes there need their crossing solved.
-    let (phi_v, len_v) = across(u, w, v);
-    let centre_v = unwrap_near(phi_v, 0.5 * (a + b));
-    let nearest = peak.clamp(a, b);
-    let reach = KINK_REACH * (width * width + (nearest - peak).powi(2)).sqrt();
-    let (lo_p, hi_p) = ((peak - reach).max(a), (peak + reach).min(b));
-    let nv_at = |p: f64| len_v * (p - centre_v).cos();
-    let mut mu_lo = nv_at(lo_p).min(nv_at(hi_p));
-    let mu_hi = if lo_p <= centre_v && centre_v <= hi_p {
-        len_v
-    } else {
-        nv_at(lo_p).max(nv_at(hi_p))
-    };
-    if hi_p <= lo_p {
-        mu_lo = f64::INFINITY;
-    }
-    for &k in view_kinks().iter().filter(|&&k| k >= mu_lo && k <= mu_hi) {
-        if k > 0.0 && k < len_v {
-            let off = (k / len_v).acos();
-            for p in [centre_v - off, centre_v + off] {
-                if p > a && p < b && (p - peak).abs() < reach {
-                    cuts.push(p);
-                }
-            }
-        }
-    }
     // The ends of the visible range, where N·L or N·V reaches 0: Smith's
     // G1 = 2 N·V / (N·V + √(α² + (1 − α²)(N·V)²)) has branch points at
     // N·V = ±iα/√(1 − α²), within about α of the end in φ. Geometric steps
     // out from each end, as from the peak, keep the pieces there short
-    // against their distance to it.
-    let end_width = (alpha / (1.0 - alpha * alpha).max(1e-6).sqrt()).max(1e-6);
+    // against their distance to it. Near N·V = 0 the albedo spline turns
+    // sharpest too, within its first node spacing (1/31 in N·V, at least
+    // as much in φ): the steps start at the nearer of the two.
+    let node_spacing = 1.0 / (ggx::TABLE_SIZE - 1) as f64;
+    let end_width = (alpha / (1.0 - alpha * alpha).max(1e-6).sqrt()).clamp(1e-6, node_spacing);
     for end in [a, b] {
         let mut step = end_width;
         while step < b - a {
@@ -474,8 +446,9 @@ mod tests {
     use crate::shade::principled::Material;
 
     /// The whole sweep, and the sum of its slices, match a fine midpoint rule
-    /// of the same integrand to 1e-4 relative (the rendering cut policy
-    /// omits table kinks far from the peak, which costs at most that).
+    /// of the same integrand, diffuse part included, to 1e-4 relative (the
+    /// Fresnel factor's table, read linearly, puts kinks in the diffuse
+    /// part that are not cut).
     #[test]
     fn slices_sum_to_a_fine_quadrature() {
         let materials = [
@@ -600,9 +573,8 @@ mod tests {
     /// order chosen from the lobe's poles, against adaptive Gauss–Kronrod
     /// of the same integrand: over roughness 0.05–1, turning angles
     /// 10°–170° and 36 light/view pairs, split into five slices: within
-    /// 1e-5, the φ-integral's required accuracy (measured 3.8e-6; the
-    /// tables' kinks far from the peak, which are not cut, are most of
-    /// it). The worst case is printed.
+    /// 1e-5, the φ-integral's required accuracy (measured 1.9e-7). The
+    /// worst error is printed, and so is every configuration over 1e-5.
     #[test]
     fn sweep_matches_adaptive_quadrature() {
         use crate::edge_pass::integral::tests::adaptive;
@@ -626,7 +598,7 @@ mod tests {
                     let reference = adaptive(&f, a, b, 1e-12, 40);
                     if reference > 1e-12 {
                         let e = ((fast - reference) / reference).abs();
-                        if e > 1e-3 {
+                        if e > 1e-5 {
                             eprintln!("rho {rho} turn {turn_deg} i {i} j {j}: {e:e} range {a} {b}");
                         }
                         worst = worst.max(e);
@@ -646,8 +618,8 @@ mod tests {
     /// its interpolating polynomial. Against adaptive quadrature of each
     /// slice, over roughness 0.05–1, turning angles 30°–150° and 36
     /// light/view pairs, in 40 slices: every slice's specular part and
-    /// first moment within 1e-5 of the whole sweep's (the worst cases are
-    /// printed).
+    /// first moment within 1e-5 of the whole sweep's (measured 9.2e-7 and
+    /// 5.2e-7; the worst cases are printed).
     #[test]
     fn each_slice_matches_adaptive_quadrature() {
         use crate::edge_pass::integral::tests::adaptive;

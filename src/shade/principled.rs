@@ -19,7 +19,6 @@
 //! Below α² = 1e-7 the lobe is a mirror, which a point light cannot light.
 
 use std::f64::consts::{FRAC_1_PI, PI};
-use std::sync::OnceLock;
 
 use rayon::prelude::*;
 
@@ -193,7 +192,7 @@ impl Material {
             base: self.base_color.map(|c| c.max(0.0)),
             fms_metal: f0_metal.map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
             fms_dielectric: ggx::multiscatter_fms(e_avg, dielectric_fss(IOR)),
-            e_row,
+            e_row: SmoothRow::new(e_row),
             s_row,
         }
     }
@@ -211,15 +210,17 @@ pub struct Prepared {
     /// the metal and for the dielectric (they do not depend on the view).
     fms_metal: [f64; 3],
     fms_dielectric: f64,
-    /// E(μ) at μ = k/31 for this α (exact bilinear-table values).
-    e_row: [f64; ggx::TABLE_SIZE],
-    /// s(μ) at μ = k/15 for this α and IOR 1.5.
+    /// E(μ) for this α, through its nodes at μ = k/31 (the bilinear
+    /// table's values there).
+    e_row: SmoothRow<{ ggx::TABLE_SIZE }>,
+    /// s(μ) at μ = k/15 for this α and IOR 1.5 (exact trilinear-table
+    /// values), read linearly.
     s_row: [f64; S_SIZE],
 }
 
 /// Linear interpolation in a row over [0, 1] with nodes k/(n − 1), as
-/// Cycles' lookup tables read (exactly the bilinear and trilinear lookups
-/// with the other coordinates fixed).
+/// Cycles' lookup tables read (exactly the trilinear lookup with the other
+/// coordinates fixed).
 fn row_lookup(row: &[f64], x: f64) -> f64 {
     let n = (row.len() - 1) as f64;
     let x = x.clamp(0.0, 1.0) * n;
@@ -229,6 +230,80 @@ fn row_lookup(row: &[f64], x: f64) -> f64 {
     row[i] * (1.0 - f) + row[i + 1] * f
 }
 
+/// The albedo row E(μ) at one roughness, over μ in [0, 1] with nodes
+/// k/(N − 1), read through the C² cubic spline that interpolates its
+/// nodes rather than linearly as Cycles' lookup reads. The edge pass
+/// integrates the BSDF over a fillet's normal angle, along which N·V sweeps
+/// across the nodes: a linear read puts a kink in the integrand at every
+/// node, which Gauss–Legendre quadrature must cut at to converge, and the
+/// spline has none (its third derivative jumps, far below the quadrature's
+/// tolerance). At the nodes both reads agree. Between them the spline is
+/// the closer to the exact albedo: from N·V = 0.1 on, for roughness 0.19
+/// and up, within 1.4e-4 of it where the linear read is up to 1.3e-3 off
+/// (`albedo_spline_is_closer_to_the_exact_albedo`). So it departs from
+/// Cycles by Cycles' own interpolation error, which changes the
+/// multiscatter factor 1 + F_ms (1 − E)/E by at most 0.15%. The Fresnel
+/// factor s, which weighs the diffuse layer, is still read linearly as
+/// Cycles does: the edge layer's specular integrand does not depend on it.
+///
+/// With node spacing 1 (x = μ (N − 1)) the spline on [i, i + 1] is
+///   S = (1 − t) y_i + t y_{i+1} + ((1 − t)³ − (1 − t)) M_i/6 + (t³ − t) M_{i+1}/6
+/// with t = x − i and M its second derivatives at the nodes, which solve
+/// M_{i−1} + 4 M_i + M_{i+1} = 6 (y_{i−1} − 2 y_i + y_{i+1}), the ends
+/// clamped to the slopes of the parabolas through the first and the last
+/// three nodes (de Boor, A Practical Guide to Splines, ch. IV).
+#[derive(Clone, Debug)]
+struct SmoothRow<const N: usize> {
+    values: [f64; N],
+    curvature: [f64; N],
+}
+
+impl<const N: usize> SmoothRow<N> {
+    fn new(values: [f64; N]) -> Self {
+        let y = &values;
+        let n = N - 1;
+        // End slopes (in node units) from the parabolas through three nodes.
+        let d0 = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / 2.0;
+        let dn = (3.0 * y[n] - 4.0 * y[n - 1] + y[n - 2]) / 2.0;
+        // The tridiagonal system a_i M_{i−1} + b_i M_i + c_i M_{i+1} = r_i,
+        // solved by forward elimination and back substitution.
+        let mut diag = [4.0; N];
+        let mut rhs = [0.0; N];
+        (diag[0], diag[n]) = (2.0, 2.0);
+        rhs[0] = 6.0 * ((y[1] - y[0]) - d0);
+        rhs[n] = 6.0 * (dn - (y[n] - y[n - 1]));
+        for i in 1..n {
+            rhs[i] = 6.0 * (y[i - 1] - 2.0 * y[i] + y[i + 1]);
+        }
+        // Every off-diagonal entry is 1.
+        for i in 1..N {
+            let m = 1.0 / diag[i - 1];
+            diag[i] -= m;
+            rhs[i] -= m * rhs[i - 1];
+        }
+        let mut curvature = [0.0; N];
+        curvature[n] = rhs[n] / diag[n];
+        for i in (0..n).rev() {
+            curvature[i] = (rhs[i] - curvature[i + 1]) / diag[i];
+        }
+        SmoothRow { values, curvature }
+    }
+
+    /// The row at μ (clamped to [0, 1]).
+    fn at(&self, mu: f64) -> f64 {
+        let n = (N - 1) as f64;
+        let x = mu.clamp(0.0, 1.0) * n;
+        let i = x.floor().min(n - 1.0);
+        let t = x - i;
+        let i = i as usize;
+        let u = 1.0 - t;
+        let (m0, m1) = (self.curvature[i], self.curvature[i + 1]);
+        u * self.values[i]
+            + t * self.values[i + 1]
+            + ((u * u - 1.0) * u * m0 + (t * t - 1.0) * t * m1) * (1.0 / 6.0)
+    }
+}
+
 impl Prepared {
     /// Set up the BSDF for a view at cos θ = `mu` from the normal.
     pub fn setup(&self, mu: f64) -> ViewSetup {
@@ -236,7 +311,7 @@ impl Prepared {
         let f0 = fresnel::f0_from_ior(IOR);
         let (metal_ms, dielectric_ms, diffuse_weight) = match self.model {
             Model::Principled => {
-                let e = row_lookup(&self.e_row, mu);
+                let e = self.e_row.at(mu);
                 // (1 − E)/E, shared by every multiscatter factor.
                 let lost = (1.0 - e.max(1e-6)) / e.max(1e-6);
                 let metal_ms = if metallic > 0.0 {
@@ -323,41 +398,68 @@ impl ViewSetup {
     }
 }
 
-/// The μ values where the view setup is only piecewise smooth in μ: the
-/// nodes of the 32-node albedo table and of the 16-node Fresnel table.
-pub fn view_kinks() -> &'static [f64] {
-    static KINKS: OnceLock<Vec<f64>> = OnceLock::new();
-    KINKS.get_or_init(|| {
-        let mut k = ggx::table_nodes();
-        k.extend((0..S_SIZE).map(|i| i as f64 / (S_SIZE - 1) as f64));
-        k.sort_by(f64::total_cmp);
-        k.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
-        k
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::shade::ggx::spherical_direction as dir;
     use glam::DVec3;
 
-    /// The prepared rows reproduce the full table lookups exactly.
+    /// The prepared rows reproduce the table lookups at every node, the
+    /// Fresnel row everywhere. The albedo spline, between the nodes,
+    /// against the exact albedo (`ggx::albedo`) at table roughness nodes
+    /// 6/31–31/31 (between roughness rows the table's bilinear read in ρ
+    /// adds its own error to both), for N·V from 0.1 on: the spline is
+    /// never further off than the linear read by more than 1e-6, and within
+    /// 2e-4 of the exact albedo (measured 1.4e-4, the linear read 1.3e-3).
+    /// A white metal's multiscatter factor through the two reads differs by
+    /// at most 2e-3 (measured 1.5e-3).
     #[test]
-    fn prepared_setup_equals_direct_lookups() {
-        let m = Material {
-            base_color: [0.6, 0.05, 0.04],
-            metallic: 0.3,
-            roughness: 0.37,
-            emission: [0.0; 3],
-        };
-        let p = m.prepare(Model::Principled);
-        for mu in [0.0, 0.013, 0.2, 0.5, 0.77, 1.0] {
-            let e = ggx::albedo_lookup(mu, m.alpha());
-            assert!((row_lookup(&p.e_row, mu) - e).abs() < 1e-12);
-            let s = fresnel_factor(mu, m.alpha(), IOR);
-            assert!((row_lookup(&p.s_row, mu) - s).abs() < 1e-12);
+    fn albedo_spline_is_closer_to_the_exact_albedo() {
+        let (mut spline_worst, mut linear_worst, mut factor_worst) = (0.0f64, 0.0f64, 0.0f64);
+        for r in 6..=31 {
+            let rho = r as f64 / 31.0;
+            let m = Material {
+                base_color: [0.6, 0.05, 0.04],
+                metallic: 0.3,
+                roughness: rho,
+                emission: [0.0; 3],
+            };
+            let p = m.prepare(Model::Principled);
+            for k in 0..ggx::TABLE_SIZE {
+                let mu = k as f64 / (ggx::TABLE_SIZE - 1) as f64;
+                assert!((p.e_row.at(mu) - ggx::albedo_lookup(mu, m.alpha())).abs() < 1e-12);
+            }
+            for k in 0..=100 {
+                let mu = k as f64 / 100.0;
+                let s = fresnel_factor(mu, m.alpha(), IOR);
+                assert!((row_lookup(&p.s_row, mu) - s).abs() < 1e-12);
+            }
+            let (mut spline, mut linear) = (0.0f64, 0.0f64);
+            // A white metal's multiscatter factor (F_ss = 1, the largest
+            // F_ms), through either read.
+            let e_avg = ggx::average_albedo_lookup(m.alpha());
+            let factor = |e: f64| ggx::multiscatter_from(e, e_avg, 1.0);
+            for i in 0..=300 {
+                let mu = 0.1 + 0.9 * (i as f64 + 0.5) / 301.0;
+                let exact = ggx::albedo(mu, m.alpha());
+                let (e_spline, e_linear) = (p.e_row.at(mu), ggx::albedo_lookup(mu, m.alpha()));
+                spline = spline.max((e_spline - exact).abs());
+                linear = linear.max((e_linear - exact).abs());
+                factor_worst = factor_worst.max((factor(e_spline) / factor(e_linear) - 1.0).abs());
+            }
+            assert!(
+                spline <= linear + 1e-6,
+                "ρ {rho}: spline {spline:e}, linear {linear:e}"
+            );
+            spline_worst = spline_worst.max(spline);
+            linear_worst = linear_worst.max(linear);
         }
+        eprintln!(
+            "albedo from N·V 0.1: spline {spline_worst:.2e}, linear {linear_worst:.2e} off; \
+             multiscatter factors differ by {factor_worst:.2e}"
+        );
+        assert!(spline_worst < 2e-4, "spline {spline_worst:e}");
+        assert!(factor_worst < 2e-3, "multiscatter factor {factor_worst:e}");
     }
 
     fn eval(m: &Material, l: DVec3, v: DVec3) -> [f64; 3] {
