@@ -210,7 +210,7 @@ fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
 }
 
 /// One pixel's share of one edge.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 pub(super) struct Splat {
     pixel: u32,
     /// Specular flux.
@@ -1121,19 +1121,34 @@ pub fn render_edges(
         .collect();
     // Accumulate in edge order, then the corners in vertex order: the same
     // sums whatever the thread count. Splats touch few pixels (a 1M-triangle
-    // frame: about one per edge drawn), so they are sorted by pixel, stably,
-    // and each pixel's run summed in f64 in that order, rather than kept in
+    // frame: about one per edge drawn), so they are grouped by pixel with a
+    // counting sort (stable: each pixel's splats keep edge order) and each
+    // pixel's run summed in f64 in that order, rather than kept in
     // full-frame f64 buffers that would mostly add zeros.
-    let mut tagged: Vec<(u32, &Splat)> = Vec::new();
     let mut drawn = 0;
-    for (k, splats) in per_edge.iter().enumerate() {
-        drawn += usize::from(!splats.is_empty());
-        tagged.extend(splats.iter().map(|s| (k as u32, s)));
+    let mut starts = vec![0u32; w * h + 1];
+    for splats in per_edge.iter().chain(&per_corner) {
+        for s in splats {
+            starts[s.pixel as usize + 1] += 1;
+        }
+    }
+    for p in 0..w * h {
+        starts[p + 1] += starts[p];
     }
     // Corner splats claim no edge id: tagged past the last edge.
     let corner_tag = u32::MAX;
-    tagged.extend(per_corner.iter().flatten().map(|s| (corner_tag, s)));
-    tagged.par_sort_by_key(|&(_, s)| s.pixel);
+    let mut next = starts;
+    let unset = Splat::default();
+    let mut tagged: Vec<(u32, &Splat)> = vec![(corner_tag, &unset); next[w * h] as usize];
+    let tags = (0..per_edge.len() as u32).chain(std::iter::repeat(corner_tag));
+    for (k, splats) in tags.zip(per_edge.iter().chain(&per_corner)) {
+        drawn += usize::from(k != corner_tag && !splats.is_empty());
+        for s in splats {
+            let at = &mut next[s.pixel as usize];
+            tagged[*at as usize] = (k, s);
+            *at += 1;
+        }
+    }
     let mut out = EdgeBuffers {
         corners: per_corner.iter().filter(|s| !s.is_empty()).count(),
         radiance: vec![[0.0; 3]; w * h],
