@@ -35,9 +35,10 @@ use crate::shade::principled::{Model, Prepared};
 /// Most Gauss–Legendre nodes on one piece.
 const MAX_NODES: usize = 16;
 /// The error each piece's rule is chosen for, relative to the integrand's
-/// scale there (the sweep then meets 1e-5 with a margin of 50: see
-/// `sweep_matches_adaptive_quadrature`).
-const PIECE_TOLERANCE: f64 = 1e-5;
+/// scale there: the sweep, its slices and their moments then meet 1e-5
+/// with a margin of 3 or more (`sweep_matches_adaptive_quadrature`,
+/// `each_slice_matches_adaptive_quadrature`).
+const PIECE_TOLERANCE: f64 = 1e-6;
 
 /// Gauss–Legendre rules of 1..=MAX_NODES nodes on [0, 1].
 fn rules() -> &'static [Vec<(f64, f64)>] {
@@ -289,17 +290,47 @@ pub fn slice_responses_along(
     } / len_h.max(1e-9);
     // Breakpoints over [a, b]: the peak and geometric steps out from it.
     let mut cuts = super::integral::peak_cuts(a, b, peak, width);
-    // The ends of the visible range, where N·L or N·V reaches 0: Smith's
-    // G1 = 2 N·V / (N·V + √(α² + (1 − α²)(N·V)²)) has branch points at
-    // N·V = ±iα/√(1 − α²), within about α of the end in φ. Geometric steps
-    // out from each end, as from the peak, keep the pieces there short
-    // against their distance to it. Near N·V = 0 the albedo spline turns
-    // sharpest too, within its first node spacing (1/31 in N·V, at least
-    // as much in φ): the steps start at the nearer of the two.
+    // Where N·L and N·V reach 0, at the ends of the half circles about L
+    // and V across the sweep: Smith's G1 = 2 N·X / (N·X + √(α² + (1 − α²)
+    // (N·X)²)) has branch points at N·X = ±iβ, β = α/√(1 − α²), that is
+    // at φ ≈ zero ± iβ/|X⊥|; near N·V = 0 the albedo spline also turns
+    // sharpest, within its first node spacing (1/31 in N·V). Geometric
+    // steps out from each end of the visible range, starting at its
+    // distance to the nearest of these singularities, keep the pieces
+    // there short against their distance to it. An end where the sweep
+    // stops, far from every zero, needs none.
+    let (phi_v, len_v) = across(u, w, v);
+    let (phi_l, len_l) = across(u, w, l);
+    let mid = 0.5 * (a + b);
+    let (centre_v, centre_l) = (unwrap_near(phi_v, mid), unwrap_near(phi_l, mid));
+    let beta = (alpha / (1.0 - alpha * alpha).max(1e-6).sqrt()).max(1e-6);
     let node_spacing = 1.0 / (ggx::TABLE_SIZE - 1) as f64;
-    let end_width = (alpha / (1.0 - alpha * alpha).max(1e-6).sqrt()).clamp(1e-6, node_spacing);
+    let (width_v, width_l) = (
+        beta.min(node_spacing) / len_v.max(1e-9),
+        beta / len_l.max(1e-9),
+    );
+    let poles = [
+        (peak, width),
+        (centre_v - PI / 2.0, width_v),
+        (centre_v + PI / 2.0, width_v),
+        (centre_l - PI / 2.0, width_l),
+        (centre_l + PI / 2.0, width_l),
+    ];
+    // A peak outside the range is a singularity beyond its nearer end too:
+    // the integrand there is all lobe tail, steepest at that end, and the
+    // steps out from the peak cross the range only at multiples of the
+    // lobe's width. The steps from that end start at half its distance to
+    // the peak (the slices' partial integrals, read from each piece's
+    // interpolating polynomial, need the pieces there shorter than the
+    // whole integral does).
+    let outside = |end: f64| (end == a && peak < a) || (end == b && peak > b);
     for end in [a, b] {
-        let mut step = end_width;
+        let mut step = poles
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| k > 0 || outside(end))
+            .map(|(k, &(at, im))| (at - end).hypot(im) * if k == 0 { 0.5 } else { 1.0 })
+            .fold(f64::INFINITY, f64::min);
         while step < b - a {
             for p in [end - step, end + step] {
                 if p > a && p < b {
@@ -309,9 +340,8 @@ pub fn slice_responses_along(
             step *= 2.0;
         }
     }
-    cuts.sort_by(f64::total_cmp);
+    cuts.sort_unstable_by(f64::total_cmp);
     cuts.dedup();
-    let poles = [(peak, width), (a, end_width), (b, end_width)];
 
     let specular_closed_form = matches!(model, Model::Blinn { .. });
     let integrand = |phi: f64| -> ([f64; 3], [f64; 3]) {
@@ -573,7 +603,7 @@ mod tests {
     /// order chosen from the lobe's poles, against adaptive Gauss–Kronrod
     /// of the same integrand: over roughness 0.05–1, turning angles
     /// 10°–170° and 36 light/view pairs, split into five slices: within
-    /// 1e-5, the φ-integral's required accuracy (measured 1.9e-7). The
+    /// 1e-5, the φ-integral's required accuracy (measured 2.2e-7). The
     /// worst error is printed, and so is every configuration over 1e-5.
     #[test]
     fn sweep_matches_adaptive_quadrature() {
@@ -618,8 +648,8 @@ mod tests {
     /// its interpolating polynomial. Against adaptive quadrature of each
     /// slice, over roughness 0.05–1, turning angles 30°–150° and 36
     /// light/view pairs, in 40 slices: every slice's specular part and
-    /// first moment within 1e-5 of the whole sweep's (measured 9.2e-7 and
-    /// 5.2e-7; the worst cases are printed).
+    /// first moment within 1e-5 of the whole sweep's (measured 8.8e-7 and
+    /// 3.1e-6; the worst cases are printed).
     #[test]
     fn each_slice_matches_adaptive_quadrature() {
         use crate::edge_pass::integral::tests::adaptive;
