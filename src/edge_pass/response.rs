@@ -10,7 +10,7 @@
 //! S_e = (I r / d²) K Q, K the projection factor (physics notes §2).
 //!
 //! Quadrature: Gauss–Legendre on pieces cut at the lobe's peak φ_H and at
-//! φ_H ± w·2^k (w = α/|H⊥| the lobe's width), and at geometric steps from
+//! φ_H ± w·4^k (w = α/|H⊥| the lobe's width), and at geometric steps from
 //! the ends of the visible range; each piece's order comes from its
 //! distance to the integrand's singularities. No cuts are needed where N·V
 //! crosses the albedo table's nodes, because the BSDF reads that table
@@ -337,7 +337,7 @@ pub fn slice_responses_along(
                     cuts.push(p);
                 }
             }
-            step *= 2.0;
+            step *= super::integral::STEP_RATIO;
         }
     }
     cuts.sort_unstable_by(f64::total_cmp);
@@ -603,7 +603,7 @@ mod tests {
     /// order chosen from the lobe's poles, against adaptive Gauss–Kronrod
     /// of the same integrand: over roughness 0.05–1, turning angles
     /// 10°–170° and 36 light/view pairs, split into five slices: within
-    /// 1e-5, the φ-integral's required accuracy (measured 2.2e-7). The
+    /// 1e-5, the φ-integral's required accuracy (measured 6.6e-7). The
     /// worst error is printed, and so is every configuration over 1e-5.
     #[test]
     fn sweep_matches_adaptive_quadrature() {
@@ -648,7 +648,7 @@ mod tests {
     /// its interpolating polynomial. Against adaptive quadrature of each
     /// slice, over roughness 0.05–1, turning angles 30°–150° and 36
     /// light/view pairs, in 40 slices: every slice's specular part and
-    /// first moment within 1e-5 of the whole sweep's (measured 8.8e-7 and
+    /// first moment within 1e-5 of the whole sweep's (measured 1.2e-6 and
     /// 3.1e-6; the worst cases are printed).
     #[test]
     fn each_slice_matches_adaptive_quadrature() {
