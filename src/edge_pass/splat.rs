@@ -90,31 +90,21 @@ pub struct EdgeBuffers {
     pub corners: usize,
 }
 
-/// The light of every slice at one point along an edge.
+/// The light of one slice at one point along an edge (an edge's slices'
+/// lights are one vector, allocated once per point).
+#[derive(Clone, Copy, Default)]
 struct SliceLight {
-    specular: Vec<[f64; 3]>,
-    diffuse: Vec<[f64; 3]>,
+    specular: [f64; 3],
+    diffuse: [f64; 3],
     /// Grey specular flux, and its first moment across the slice (in
     /// fractions of the slice's width from its φ-start): where in the slice
     /// the highlight sits.
-    grey: Vec<f64>,
-    moment: Vec<f64>,
-    /// Per slice, its centre point and projection factor K there (where
-    /// the slice was needed and lit), which a splat step at the node's own
+    grey: f64,
+    moment: f64,
+    /// The slice's centre point and projection factor K there (where the
+    /// slice was needed and lit), which a splat step at the node's own
     /// parameter reuses.
-    frame: Vec<Option<(DVec3, f64)>>,
-}
-
-impl SliceLight {
-    fn new(slices: usize) -> Self {
-        SliceLight {
-            specular: vec![[0.0; 3]; slices],
-            diffuse: vec![[0.0; 3]; slices],
-            grey: vec![0.0; slices],
-            moment: vec![0.0; slices],
-            frame: Vec::new(),
-        }
-    }
+    frame: Option<(DVec3, f64)>,
 }
 
 /// Shares of a slice's flux among its `n` sub-lines (equal cells of
@@ -583,17 +573,17 @@ fn draw_edge(
     // the antiderivative of N(φ): a slice that faces the viewer at both
     // bounds (so throughout, being shorter than π) has
     // ∫ N·V dφ = V·(M(hi) − M(lo)). One sine and cosine per bound serve both.
-    let (bound_normals, bound_antiderivatives): (Vec<DVec3>, Vec<DVec3>) = bounds
+    let bound_frames: Vec<(DVec3, DVec3)> = bounds
         .iter()
         .map(|&b| {
             let (sin, cos) = super::trig::sin_cos(b);
             (cos * e.u + sin * e.w, sin * e.u - cos * e.w)
         })
-        .unzip();
+        .collect();
     let facing_width = |s: usize, v: DVec3| {
-        if bound_normals[s].dot(v) >= 0.0 && bound_normals[s + 1].dot(v) >= 0.0 {
-            v.dot(bound_antiderivatives[s + 1] - bound_antiderivatives[s])
-                .max(0.0)
+        let ((n0, m0), (n1, m1)) = (bound_frames[s], bound_frames[s + 1]);
+        if n0.dot(v) >= 0.0 && n1.dot(v) >= 0.0 {
+            v.dot(m1 - m0).max(0.0)
         } else {
             facing_measure(e.u, e.w, bounds[s], bounds[s + 1], v)
         }
@@ -601,9 +591,11 @@ fn draw_edge(
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
-    // Room for the pixels a line piece usually crosses, and for a small
-    // edge's splats: most edges then allocate each once.
-    let (mut pieces, mut last_pieces) = (Vec::with_capacity(8), Vec::with_capacity(8));
+    // The pixels a line crosses, allocated at the first line that needs
+    // them (a step of about half a pixel crosses three at most, within the
+    // first allocation's room of four), so that edges whose lines all lie
+    // inside one pixel allocate none.
+    let (mut pieces, mut last_pieces) = (Vec::new(), Vec::new());
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
     // (without the factor r), and where in the slice the specular flux
@@ -618,8 +610,8 @@ fn draw_edge(
         w: e.w,
         phi: [phi0, phi1],
     };
-    let lighting_at = |t: f64, need: &[bool]| -> SliceLight {
-        let mut out = SliceLight::new(slices);
+    let lighting_at = |t: f64, need: &[bool]| -> Vec<SliceLight> {
+        let mut out = vec![SliceLight::default(); slices];
         let mid = point(phi0 + half, t);
         let view = cam.view_direction(mid);
         let mut lit = Vec::with_capacity(scene.lights.len());
@@ -669,16 +661,13 @@ fn draw_edge(
             (bounds.clone(), 1.0)
         };
         // Per needed slice: its centre point, view direction and K.
-        out.frame = (0..slices)
-            .map(|s| {
-                if !need[s] {
-                    return None;
-                }
+        for (s, light) in out.iter_mut().enumerate() {
+            if need[s] {
                 let x = at(centre_normals[s], t);
                 let v = cam.view_direction(x);
-                projection_factor(cam, x, t_dir, v).map(|k| (x, k))
-            })
-            .collect();
+                light.frame = projection_factor(cam, x, t_dir, v).map(|k| (x, k));
+            }
+        }
         // Shading angle → the geometric angle of the fillet point.
         let to_geometric = |phi_s: f64| {
             if theta_s > 1e-9 {
@@ -699,17 +688,11 @@ fn draw_edge(
             // The cos^k lobe's closed form holds the directions fixed: one
             // slice at a time, at the slice's centre. The Principled
             // integrand takes them at every quadrature node.
-            let groups: Vec<(usize, usize)> = if closed_form {
-                (0..slices)
-                    .filter(|&s| need[s])
-                    .map(|s| (s, s + 1))
-                    .collect()
-            } else if need.iter().any(|&n| n) {
-                vec![(0, slices)]
-            } else {
-                Vec::new()
-            };
-            for (g, g_end) in groups {
+            let whole = (!closed_form && need.iter().any(|&n| n)).then_some((0, slices));
+            let each = (0..slices)
+                .filter(|&s| closed_form && need[s])
+                .map(|s| (s, s + 1));
+            for (g, g_end) in whole.into_iter().chain(each) {
                 let xg = point(
                     to_geometric(0.5 * (shade_bounds[g] + shade_bounds[g_end])),
                     t,
@@ -748,7 +731,7 @@ fn draw_edge(
                     &cosines,
                 );
                 for (s, q) in (g..g_end).zip(&q) {
-                    let Some((x, k)) = out.frame[s] else {
+                    let Some((x, k)) = out[s].frame else {
                         continue;
                     };
                     // The light's irradiance at the slice's own point.
@@ -758,15 +741,15 @@ fn draw_edge(
                     let irr = inc_s.irradiance;
                     let grey_irr = (irr[0] + irr[1] + irr[2]) / 3.0;
                     for c in 0..3 {
-                        out.specular[s][c] += jac * k * irr[c] * q.specular[c];
-                        out.diffuse[s][c] += jac * k * irr[c] * q.diffuse[c];
+                        out[s].specular[c] += jac * k * irr[c] * q.specular[c];
+                        out[s].diffuse[c] += jac * k * irr[c] * q.diffuse[c];
                     }
                     // The moment in fractions of the slice's width.
                     let grey_q = q.specular[0] + q.specular[1] + q.specular[2];
                     let (lo, hi) = (shade_bounds[s], shade_bounds[s + 1]);
                     let weight = jac * k * grey_irr;
-                    out.grey[s] += weight * grey_q;
-                    out.moment[s] += weight * (q.moment - lo * grey_q) / (hi - lo);
+                    out[s].grey += weight * grey_q;
+                    out[s].moment += weight * (q.moment - lo * grey_q) / (hi - lo);
                 }
             }
         }
@@ -774,14 +757,16 @@ fn draw_edge(
     };
 
     // Pass 1: per splat step, the screen frame and which slices are seen.
+    // Which slices each step sees: `seen[first..first + slices]`.
     struct Step {
         t: f64,
         view: DVec3,
         c_mid: DVec3,
         n_s: [f64; 2],
-        visible: Vec<bool>,
+        first: usize,
     }
     let mut step_list = Vec::with_capacity(steps);
+    let mut seen = Vec::with_capacity(steps * slices);
     for j in 0..steps {
         let t = ta + dt * (j as f64 + 0.5);
         let mid = point(phi0 + half, t);
@@ -795,19 +780,17 @@ fn draw_edge(
         if jt_len <= 0.0 {
             continue;
         }
-        let visible: Vec<bool> = centre_normals
-            .iter()
-            .map(|&n| {
-                cam.project(at(n, t))
-                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
-            })
-            .collect();
+        let first = seen.len();
+        seen.extend(centre_normals.iter().map(|&n| {
+            cam.project(at(n, t))
+                .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
+        }));
         step_list.push(Step {
             t,
             view,
             c_mid,
             n_s: [-jt[1] / jt_len, jt[0] / jt_len],
-            visible,
+            first,
         });
     }
     // Pass 2: the light at nodes every LIGHT_PX along the edge (cell
@@ -816,38 +799,44 @@ fn draw_edge(
     // Node count: enough that between nodes every light's half vector,
     // relative to the shading sweep, turns by at most LOBE_STEP of the
     // lobe's width (the light changes with the lobe's position on the
-    // fillet, not with screen distance).
-    let lobe_width = match material.model() {
-        crate::shade::principled::Model::Principled => material.alpha().max(0.02),
-        crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+    // fillet, not with screen distance), and at most the steps: an edge of
+    // one step (most edges of a large assembly) takes one node, and needs
+    // no turn measured.
+    let nodes = if steps <= 1 {
+        1
+    } else {
+        let lobe_width = match material.model() {
+            crate::shade::principled::Model::Principled => material.alpha().max(0.02),
+            crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+        };
+        let half_vector = |light: &crate::render::scene::Light, t: f64| {
+            let x = point(phi0 + half, t);
+            light
+                .incident(x)
+                .and_then(|inc| (inc.to_light + cam.view_direction(x)).try_normalize())
+        };
+        let turn = scene
+            .lights
+            .iter()
+            .filter_map(|l| {
+                let (a, b) = (half_vector(l, ta)?, half_vector(l, tb)?);
+                Some(a.dot(b).clamp(-1.0, 1.0).acos())
+            })
+            .fold(0.0f64, f64::max);
+        // Beside a smooth-shaded face the shading sweep itself turns along the
+        // edge, and the highlight moves across the fillet with it: that turn
+        // adds to the half vector's.
+        let sweep_turn = (0..2)
+            .map(|side| {
+                let (a, b) = (e.shading[0][side], e.shading[1][side]);
+                a.dot(b).clamp(-1.0, 1.0).acos()
+            })
+            .fold(0.0f64, f64::max);
+        let turn = turn + sweep_turn;
+        ((turn / (LOBE_STEP * lobe_width)).ceil() as usize)
+            .max((screen_len / LIGHT_PX).ceil() as usize)
+            .clamp(1, steps)
     };
-    let half_vector = |light: &crate::render::scene::Light, t: f64| {
-        let x = point(phi0 + half, t);
-        light
-            .incident(x)
-            .and_then(|inc| (inc.to_light + cam.view_direction(x)).try_normalize())
-    };
-    let turn = scene
-        .lights
-        .iter()
-        .filter_map(|l| {
-            let (a, b) = (half_vector(l, ta)?, half_vector(l, tb)?);
-            Some(a.dot(b).clamp(-1.0, 1.0).acos())
-        })
-        .fold(0.0f64, f64::max);
-    // Beside a smooth-shaded face the shading sweep itself turns along the
-    // edge, and the highlight moves across the fillet with it: that turn
-    // adds to the half vector's.
-    let sweep_turn = (0..2)
-        .map(|side| {
-            let (a, b) = (e.shading[0][side], e.shading[1][side]);
-            a.dot(b).clamp(-1.0, 1.0).acos()
-        })
-        .fold(0.0f64, f64::max);
-    let turn = turn + sweep_turn;
-    let nodes = ((turn / (LOBE_STEP * lobe_width)).ceil() as usize)
-        .max((screen_len / LIGHT_PX).ceil() as usize)
-        .clamp(1, steps.max(1));
     let node_t = |k: usize| ta + (tb - ta) * (k as f64 + 0.5) / nodes as f64;
     let bracket = |t: f64| -> (usize, usize, f64) {
         let x = ((t - ta) / (tb - ta) * nodes as f64 - 0.5).clamp(0.0, (nodes - 1) as f64);
@@ -855,22 +844,24 @@ fn draw_edge(
         let k1 = (k0 + 1).min(nodes - 1);
         (k0, k1, x - k0 as f64)
     };
-    let mut need = vec![vec![false; slices]; nodes];
+    // Node k needs `need[k * slices..(k + 1) * slices]`.
+    let mut need = vec![false; nodes * slices];
     for st in &step_list {
         let (k0, k1, _) = bracket(st.t);
         for s in 0..slices {
-            if st.visible[s] {
-                need[k0][s] = true;
-                need[k1][s] = true;
+            if seen[st.first + s] {
+                need[k0 * slices + s] = true;
+                need[k1 * slices + s] = true;
             }
         }
     }
-    let node_light: Vec<Option<SliceLight>> = (0..nodes)
-        .map(|k| {
-            need[k]
-                .iter()
+    let node_light: Vec<Option<Vec<SliceLight>>> = need
+        .chunks(slices)
+        .enumerate()
+        .map(|(k, need)| {
+            need.iter()
                 .any(|&n| n)
-                .then(|| lighting_at(node_t(k), &need[k]))
+                .then(|| lighting_at(node_t(k), need))
         })
         .collect();
 
@@ -889,25 +880,24 @@ fn draw_edge(
         };
         let (t_start, t_end) = (t - 0.5 * dt, t + 0.5 * dt);
         for (s, (l0, l1)) in (0..slices)
-            .filter(|&s| st.visible[s])
+            .filter(|&s| seen[st.first + s])
             .filter_map(|s| lights.map(|l| (s, l)))
         {
             let mix = |a: f64, b: f64| a * (1.0 - f) + b * f;
             let mix3 = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|c| mix(a[c], b[c]) * e.radius);
-            let spec = mix3(l0.specular[s], l1.specular[s]);
-            let diff = mix3(l0.diffuse[s], l1.diffuse[s]);
-            let grey = mix(l0.grey[s], l1.grey[s]);
+            let (l0, l1) = (&l0[s], &l1[s]);
+            let spec = mix3(l0.specular, l1.specular);
+            let diff = mix3(l0.diffuse, l1.diffuse);
+            let grey = mix(l0.grey, l1.grey);
             let centroid = if grey > 0.0 {
-                mix(l0.moment[s], l1.moment[s]) / grey
+                mix(l0.moment, l1.moment) / grey
             } else {
                 0.5
             };
             let shares = sub_shares(centroid, sublines);
             // The fillet's own coverage: its projected width at this step
             // (at a node's own parameter, with the node's K).
-            let cached = (f == 0.0 && node_t(k0) == t)
-                .then(|| l0.frame.get(s).copied().flatten())
-                .flatten();
+            let cached = (f == 0.0 && node_t(k0) == t).then_some(l0.frame).flatten();
             let (xs, k) = match cached {
                 Some((x, k)) => (x, Some(k)),
                 None => {
@@ -930,7 +920,7 @@ fn draw_edge(
             // r(1 − cos(Δφ/2)), under 1e-3 of a slice's width).
             let mut bound_line = |i: usize| {
                 *bound_ends[i].get_or_insert_with(|| {
-                    let n = bound_normals[i];
+                    let n = bound_frames[i].0;
                     cam.project(at(n, t_start)).zip(cam.project(at(n, t_end)))
                 })
             };
