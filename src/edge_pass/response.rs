@@ -323,14 +323,18 @@ pub fn slice_responses_along(
     // the peak (the slices' partial integrals, read from each piece's
     // interpolating polynomial, need the pieces there shorter than the
     // whole integral does).
-    let outside = |end: f64| (end == a && peak < a) || (end == b && peak > b);
+    let beyond = |end: f64| (end == a && peak < a) || (end == b && peak > b);
     for end in [a, b] {
-        let mut step = poles
+        let to_zero = poles[1..]
             .iter()
-            .enumerate()
-            .filter(|&(k, _)| k > 0 || outside(end))
-            .map(|(k, &(at, im))| (at - end).hypot(im) * if k == 0 { 0.5 } else { 1.0 })
+            .map(|&(at, im)| (at - end).hypot(im))
             .fold(f64::INFINITY, f64::min);
+        let to_peak = if beyond(end) {
+            0.5 * (peak - end).hypot(width)
+        } else {
+            f64::INFINITY
+        };
+        let mut step = to_zero.min(to_peak);
         while step < b - a {
             for p in [end - step, end + step] {
                 if p > a && p < b {
