@@ -240,9 +240,13 @@ fn row_lookup(row: &[f64], x: f64) -> f64 {
 /// tolerance). At the nodes both reads agree. Between them the spline is
 /// the closer to the exact albedo: from N·V = 0.1 on, for roughness 0.19
 /// and up, within 1.4e-4 of it where the linear read is up to 1.3e-3 off
-/// (`albedo_spline_is_closer_to_the_exact_albedo`). So it departs from
-/// Cycles by Cycles' own interpolation error, which changes the
-/// multiscatter factor 1 + F_ms (1 − E)/E by at most 0.15%. The Fresnel
+/// (`albedo_spline_is_closer_to_the_exact_albedo`). Over that range it
+/// departs from Cycles by Cycles' own interpolation error, which changes
+/// the multiscatter factor 1 + F_ms (1 − E)/E by at most 0.15%. Below
+/// roughness 0.19 the table does not resolve E's turn near grazing, and
+/// the spline is the further off: from N·V = 0.1 on, 1.4e-4 against the
+/// linear read's 0.5e-4 at ρ = 2/31, and 7.2e-4 against 2.8e-4 at
+/// ρ = 3/31. The Fresnel
 /// factor s, which weighs the diffuse layer, is still read linearly as
 /// Cycles does: the edge layer's specular integrand does not depend on it.
 ///
