@@ -245,8 +245,8 @@ fn row_lookup(row: &[f64], x: f64) -> f64 {
 /// the multiscatter factor 1 + F_ms (1 − E)/E by at most 0.15%. Below
 /// roughness 0.19 the table does not resolve E's turn near grazing, and
 /// the spline is the further off: from N·V = 0.1 on, 1.4e-4 against the
-/// linear read's 0.5e-4 at ρ = 2/31, and 7.2e-4 against 2.8e-4 at
-/// ρ = 3/31. The Fresnel
+/// linear read's 0.5e-4 at ρ = 2/31, 7.2e-4 against 2.8e-4 at 3/31, and
+/// 9.2e-4 against 8.1e-4 at 4/31. The Fresnel
 /// factor s, which weighs the diffuse layer, is still read linearly as
 /// Cycles does: the edge layer's specular integrand does not depend on it.
 ///
@@ -416,11 +416,16 @@ mod tests {
     /// never further off than the linear read by more than 1e-6, and within
     /// 2e-4 of the exact albedo (measured 1.4e-4, the linear read 1.3e-3).
     /// A white metal's multiscatter factor through the two reads differs by
-    /// at most 2e-3 (measured 1.5e-3).
+    /// at most 2e-3 (measured 1.5e-3). Below, at 1/31–5/31, where the table
+    /// does not resolve E's turn near grazing, the spline is the further
+    /// off at 1/31–4/31; each roughness is printed, and the spline held
+    /// within 1e-3 (measured at most 9.2e-4, at 4/31, where the linear read
+    /// is 8.1e-4 off; at 3/31 7.2e-4 against 2.8e-4).
     #[test]
     fn albedo_spline_is_closer_to_the_exact_albedo() {
         let (mut spline_worst, mut linear_worst, mut factor_worst) = (0.0f64, 0.0f64, 0.0f64);
-        for r in 6..=31 {
+        let mut low_worst = 0.0f64;
+        for r in 1..=31 {
             let rho = r as f64 / 31.0;
             let m = Material {
                 base_color: [0.6, 0.05, 0.04],
@@ -449,7 +454,15 @@ mod tests {
                 let (e_spline, e_linear) = (p.e_row.at(mu), ggx::albedo_lookup(mu, m.alpha()));
                 spline = spline.max((e_spline - exact).abs());
                 linear = linear.max((e_linear - exact).abs());
-                factor_worst = factor_worst.max((factor(e_spline) / factor(e_linear) - 1.0).abs());
+                if r >= 6 {
+                    let change = (factor(e_spline) / factor(e_linear) - 1.0).abs();
+                    factor_worst = factor_worst.max(change);
+                }
+            }
+            if r < 6 {
+                eprintln!("albedo at ρ = {r}/31: spline {spline:.2e}, linear {linear:.2e} off");
+                low_worst = low_worst.max(spline);
+                continue;
             }
             assert!(
                 spline <= linear + 1e-6,
@@ -464,6 +477,7 @@ mod tests {
         );
         assert!(spline_worst < 2e-4, "spline {spline_worst:e}");
         assert!(factor_worst < 2e-3, "multiscatter factor {factor_worst:e}");
+        assert!(low_worst < 1e-3, "spline below ρ 6/31: {low_worst:e}");
     }
 
     fn eval(m: &Material, l: DVec3, v: DVec3) -> [f64; 3] {
