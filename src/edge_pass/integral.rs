@@ -64,17 +64,18 @@ pub fn visible_range(sweep: &Sweep, l: DVec3, v: DVec3) -> Option<(f64, f64)> {
 /// has Bernstein ratio ρ = 3 (the pole lies 2/3 of its half-length beyond
 /// its near end), so 13 Gauss–Legendre nodes reach 1e-6, within the 16 a
 /// piece may take; two steps of 2 span the same and need 8 nodes each
-/// (ρ ≈ 5.8). Measured on the 340k assembly: 8.19M
-/// BSDF evaluations with steps of 2, 6.48M with 4, 6.08M with 4 from the
-/// peak and 8 from the ends (where 8 would need more than 16 nodes).
+/// (ρ ≈ 5.8). Measured on the 340k assembly with a temporary counter:
+/// 8.19M BSDF evaluations with steps of 2, 6.48M with 4, 6.08M with 4 from
+/// the peak and 8 from the ends (where 8 would need more than 16 nodes);
+/// `sweep_matches_adaptive_quadrature` prints the mean count per sweep.
 pub const STEP_RATIO: f64 = 4.0;
 
 /// Quadrature breakpoints over [a, b] for a lobe peaked at `peak` with
 /// width `width` in φ: a, b, the peak and peak ± width·(1, 4, 16, …)
 /// (steps of [`STEP_RATIO`]), the ones inside (a, b), unsorted.
 pub fn peak_cuts(a: f64, b: f64, peak: f64, width: f64) -> Vec<f64> {
-    // Room for the usual count of cuts (the peak's steps, then the ends'
-    // and the table kinks that the caller adds).
+    // Room for the usual count of cuts (the peak's steps, then the steps
+    // from the ends that the caller adds).
     let mut cuts = Vec::with_capacity(32);
     cuts.extend([a, b]);
     let mut step = 0.0;

@@ -608,11 +608,13 @@ mod tests {
     /// of the same integrand: over roughness 0.05–1, turning angles
     /// 10°–170° and 36 light/view pairs, split into five slices: within
     /// 1e-5, the φ-integral's required accuracy (measured 6.6e-7). The
-    /// worst error is printed, and so is every configuration over 1e-5.
+    /// worst error is printed, and so is every configuration over 1e-5,
+    /// and the mean count of BSDF evaluations per lit sweep.
     #[test]
     fn sweep_matches_adaptive_quadrature() {
         use crate::edge_pass::integral::tests::adaptive;
-        let (mut worst, mut checked) = (0.0f64, 0);
+        let (mut worst, mut checked, mut evaluated) = (0.0f64, 0, 0usize);
+        let evaluations = std::cell::Cell::new(0usize);
         for rho in [0.05f64, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0] {
             let pm = gold_metal(rho);
             for turn_deg in [10.0f64, 45.0, 90.0, 135.0, 170.0] {
@@ -620,7 +622,14 @@ mod tests {
                 let (u, w) = (DVec3::X, DVec3::Y);
                 for (i, j, l, v) in light_view_pairs() {
                     let bounds: Vec<f64> = (0..=5).map(|k| turn * k as f64 / 5.0).collect();
-                    let fast: f64 = slice_responses(u, w, &bounds, l, v, &pm)
+                    // slice_responses, counting the integrand's evaluations.
+                    let h = (l + v).normalize();
+                    let counted = |_: f64, (sin, cos): (f64, f64)| {
+                        evaluations.set(evaluations.get() + 1);
+                        Cosines::of(cos * u + sin * w, l, v, h)
+                    };
+                    evaluations.set(0);
+                    let fast: f64 = slice_responses_along(u, w, &bounds, l, v, &pm, &counted)
                         .iter()
                         .map(|r| r.specular[0])
                         .sum();
@@ -637,12 +646,17 @@ mod tests {
                         }
                         worst = worst.max(e);
                         checked += 1;
+                        evaluated += evaluations.get();
                     }
                 }
             }
         }
         assert!(checked > 300, "only {checked} configurations lit");
-        eprintln!("sweep integral: worst relative error {worst:e} over {checked} configurations");
+        eprintln!(
+            "sweep integral: worst relative error {worst:e} over {checked} configurations, \
+             {:.1} BSDF evaluations per sweep",
+            evaluated as f64 / checked as f64
+        );
         assert!(worst <= 1e-5, "worst relative error {worst:e}");
     }
 
