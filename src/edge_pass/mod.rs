@@ -6,6 +6,7 @@
 //! (`corner`), and the brute-force surface integral the tests hold them to
 //! (`brute`).
 
+pub mod band;
 pub mod blinn;
 pub mod brute;
 pub mod corner;
