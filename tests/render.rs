@@ -415,11 +415,11 @@ fn render_with_brute_force(
 /// every fillet point facing the viewer is visible and unshadowed. Pixels
 /// near projected corners are left out (the pass trims fillets there, the
 /// brute force does not). Tolerances: total flux 0.1% and per-pixel
-/// relative RMSE 1%; measured 2e-5 and 0.3–0.45%. Then again with the
+/// relative RMSE 1%; measured 2e-5 and 0.22–0.49%. Then again with the
 /// corner patches on every pixel, the brute force cutting the fillets back
 /// as the edge pass does and sampling each patch's sphere
 /// ([`edgeflux::edge_pass::brute::specular_image_with_corners`]): measured
-/// 3e-5 and 0.53% (cube), 1e-5 and 0.42% (sub-pixel box); the cube's rest
+/// 3e-5 and 0.52% (cube), 2e-5 and 0.46% (sub-pixel box); the cube's rest
 /// is its brightest corner glints, about 1% off in a few pixels, where the
 /// pieces' flux is spread evenly over each piece's projection. The brute
 /// force's own discretisation of the fillets (40 elements per pixel along

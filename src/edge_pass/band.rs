@@ -3,79 +3,136 @@
 //! carrying a density p(u) across it (u ∈ [0, 1] from lo to hi) that is
 //! even along it. A slice of a fillet is such a band, the density being
 //! where across the slice its highlight sits; so is a strip of face.
+//! The density is made of a few equal cells across the band, each with
+//! its own share and mean.
 //!
-//! For every pixel the splat needs
-//!   weighted = ∫₀¹ p(u) ℓ(u) du  and  even = ∫₀¹ ℓ(u) du,
+//! For every pixel the splat needs, for each of two densities p,
+//!   weighted = ∫₀¹ p(u) ℓ(u) du,
 //! ℓ(u) the length of the line at u inside the pixel (so that a quantity
-//! per unit line length times these is what the band puts in the pixel).
+//! per unit line length times this is what the band puts in the pixel;
+//! for the even density p = 1 it is the mean length there).
 //! Between breakpoints, where an end of the line crosses a pixel line or
 //! the line passes a pixel corner, every line crosses the same pixels, and
 //! each length is affine in u (exactly so when lo and hi are parallel; a
 //! fillet slice's bound lines meet only at the edge's vanishing point).
 //! So over an interval [u₀, u₁] with lengths ℓ₀, ℓ₁ at its ends
-//!   weighted = ℓ₀ (ΔP − G) + ℓ₁ G,  G = (ΔP₁ − u₀ ΔP) / (u₁ − u₀),
-//!   even = (ℓ₀ + ℓ₁)(u₁ − u₀) / 2,
-//! with P(u) = ∫₀ᵘ p and P₁(u) = ∫₀ᵘ x p(x) dx in closed form
-//! ([`Density::cumulative`]). Unlike lines drawn across the band, this has
+//!   weighted = ℓ₀ (ΔP − G) + ℓ₁ G,  G = (ΔP₁ − u₀ ΔP) / (u₁ − u₀)
+//! (for p = 1, (ℓ₀ + ℓ₁)(u₁ − u₀) / 2), with P(u) = ∫₀ᵘ p and
+//! P₁(u) = ∫₀ᵘ x p(x) dx in closed form ([`Density::cumulative`]). Unlike lines drawn across the band, this has
 //! no spacing to resolve: a band of any width is split over pixels as its
 //! area is.
 
 use super::splat::clip_to_pixels;
 
-/// A density across a band, p ≥ 0 on [0, 1] with ∫ p = 1 and mean `c`:
-/// linear, p = 1 + 12(c − ½)(x − ½), for 1/3 ≤ c ≤ 2/3; p ∝ x^m with mean
-/// (m + 1)/(m + 2) = c above, mirrored below. They meet at c = 2/3
-/// (p = 2x), and c = ½ is the even density.
+/// Most cells of a [`Density`].
+pub const MOST_CELLS: usize = 4;
+
+/// A density across a band, p ≥ 0 on [0, 1] with ∫ p = 1, made of n equal
+/// cells, each holding a given share of the whole with a given mean
+/// within it (in fractions of the cell). Within a cell the shape is
+/// `cell_shape`'s for that mean.
 #[derive(Clone, Copy, Debug)]
 pub struct Density {
-    c: f64,
+    mass: [f64; MOST_CELLS],
+    mean: [f64; MOST_CELLS],
+    n: usize,
+}
+
+/// The shape within a cell with mean `c` (a fraction of the cell), as
+/// (∫₀ʸ q, ∫₀ʸ x q(x) dx) for the density q on [0, 1]: linear,
+/// q = 1 + 12(c − ½)(x − ½), for 1/3 ≤ c ≤ 2/3; q ∝ x^m with mean
+/// (m + 1)/(m + 2) = c above, mirrored below. Both are non-negative, and
+/// they meet at c = 2/3 (q = 2x); c = ½ is even.
+fn cell_shape(c: f64, y: f64) -> (f64, f64) {
+    let y = y.clamp(0.0, 1.0);
+    if c < 0.5 {
+        // q(x) = r(1 − x), r the shape with mean 1 − c:
+        // Q(y) = 1 − R(1 − y), Q₁(y) = Q(y) − (R₁(1) − R₁(1 − y)).
+        let (r, r1) = cell_shape(1.0 - c, 1.0 - y);
+        let q = 1.0 - r;
+        return (q, q - (1.0 - c - r1));
+    }
+    if c <= 2.0 / 3.0 {
+        let b = 12.0 * (c - 0.5);
+        let y2 = y * y;
+        (
+            y + 0.5 * b * (y2 - y),
+            0.5 * y2 + b * (y2 * y / 3.0 - 0.25 * y2),
+        )
+    } else {
+        let m = (2.0 * c - 1.0) / (1.0 - c).max(1e-12);
+        let q = y.powf(m + 1.0);
+        (q, (m + 1.0) / (m + 2.0) * q * y)
+    }
 }
 
 impl Density {
-    /// The density with mean `c` (clamped to [0, 1]; ½ if not finite).
-    pub fn with_mean(c: f64) -> Density {
-        Density {
-            c: if c.is_finite() {
-                c.clamp(0.0, 1.0)
-            } else {
-                0.5
-            },
+    /// The density whose cells hold shares of the whole in proportion to
+    /// `weights`, cell j's mean within it being `moments[j] / weights[j]`
+    /// (so `moments` are the weights times the means). It is even if the
+    /// weights are all zero or not finite; a negative weight (from
+    /// rounding) counts as zero, and a mean is clamped to [0, 1].
+    pub fn cells(weights: &[f64], moments: &[f64]) -> Density {
+        let n = weights.len().clamp(1, MOST_CELLS);
+        let (mut mass, mut mean) = ([0.0; MOST_CELLS], [0.5; MOST_CELLS]);
+        for j in 0..n.min(weights.len()) {
+            let w = weights[j];
+            if w.is_finite() && w > 0.0 {
+                mass[j] = w;
+                let c = moments.get(j).map_or(0.5, |m| m / w);
+                mean[j] = if c.is_finite() {
+                    c.clamp(0.0, 1.0)
+                } else {
+                    0.5
+                };
+            }
+        }
+        let total: f64 = mass.iter().sum();
+        if total > 0.0 {
+            mass.iter_mut().for_each(|m| *m /= total);
+            Density { mass, mean, n }
+        } else {
+            Density::even()
         }
     }
 
     /// The even density.
     pub fn even() -> Density {
-        Density { c: 0.5 }
+        let mut mass = [0.0; MOST_CELLS];
+        mass[0] = 1.0;
+        Density {
+            mass,
+            mean: [0.5; MOST_CELLS],
+            n: 1,
+        }
     }
 
     /// Its mean, ∫ x p(x) dx.
     pub fn mean(&self) -> f64 {
-        self.c
+        let n = self.n as f64;
+        (0..self.n)
+            .map(|j| self.mass[j] * (j as f64 + self.mean[j]) / n)
+            .sum()
     }
 
-    /// (P(u), P₁(u)) = (∫₀ᵘ p, ∫₀ᵘ x p(x) dx).
+    /// (P(u), P₁(u)) = (∫₀ᵘ p, ∫₀ᵘ x p(x) dx): the whole cells below u, and
+    /// of cell j (from j/n) at y = n u − j within it, m_j Q(y) and
+    /// m_j (j Q(y) + Q₁(y)) / n, (Q, Q₁) its `cell_shape`.
     pub fn cumulative(&self, u: f64) -> (f64, f64) {
         let u = u.clamp(0.0, 1.0);
-        let c = self.c;
-        if c < 0.5 {
-            // p(x) = q(1 − x), q the density with mean 1 − c:
-            // P(u) = 1 − Q(1 − u), P₁(u) = P(u) − (Q₁(1) − Q₁(1 − u)).
-            let (q, q1) = Density { c: 1.0 - c }.cumulative(1.0 - u);
-            let p = 1.0 - q;
-            return (p, p - (1.0 - c - q1));
+        let n = self.n as f64;
+        let j = ((u * n) as usize).min(self.n - 1);
+        let (mut p, mut p1) = (0.0, 0.0);
+        for i in 0..j {
+            p += self.mass[i];
+            p1 += self.mass[i] * (i as f64 + self.mean[i]) / n;
         }
-        if c <= 2.0 / 3.0 {
-            let b = 12.0 * (c - 0.5);
-            let u2 = u * u;
-            (
-                u + 0.5 * b * (u2 - u),
-                0.5 * u2 + b * (u2 * u / 3.0 - 0.25 * u2),
-            )
-        } else {
-            let m = (2.0 * c - 1.0) / (1.0 - c).max(1e-12);
-            let p = u.powf(m + 1.0);
-            (p, (m + 1.0) / (m + 2.0) * p * u)
+        if self.mass[j] > 0.0 {
+            let (q, q1) = cell_shape(self.mean[j], u * n - j as f64);
+            p += self.mass[j] * q;
+            p1 += self.mass[j] * (j as f64 * q + q1) / n;
         }
+        (p, p1)
     }
 }
 
@@ -115,23 +172,32 @@ fn lines_between(a: f64, b: f64, size: usize) -> std::ops::Range<i64> {
     first as i64..last as i64 + 1
 }
 
-/// Splat the band from `lo` to `hi` with density `density` across it:
-/// `emit(pixel, weighted, even)` for every pixel it covers (a pixel may be
-/// emitted more than once; the sums are what count), as the module
-/// comment defines them. Pixels off the `width` × `height` frame get
-/// nothing.
+/// Whether the band from `lo` to `hi` lies inside one pixel (its four
+/// corners do: it is their convex hull).
+pub fn within_one_pixel(lo: &Line, hi: &Line) -> bool {
+    let cell = |p: &[f64; 2]| (p[0].floor(), p[1].floor());
+    let first = cell(&lo.0);
+    [lo.1, hi.0, hi.1].iter().all(|p| cell(p) == first)
+}
+
+/// Splat the band from `lo` to `hi` with two densities across it:
+/// `emit(pixel, weighted)` for every pixel it covers, `weighted[k]` for
+/// `densities[k]` as the module comment defines it (a pixel may be
+/// emitted more than once; the sums are what count). Pixels off the
+/// `width` × `height` frame get nothing.
 pub fn splat_band(
     lo: Line,
     hi: Line,
-    density: Density,
+    densities: &[Density; 2],
     (width, height): (usize, usize),
     scratch: &mut BandScratch,
-    mut emit: impl FnMut(u32, f64, f64),
+    mut emit: impl FnMut(u32, [f64; 2]),
 ) {
     let corners = [lo.0, lo.1, hi.0, hi.1];
     if corners.iter().flatten().any(|v| !v.is_finite()) {
         return;
     }
+    let one_pixel = within_one_pixel(&lo, &hi);
     let (mut min, mut max) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in &corners {
         for a in 0..2 {
@@ -140,16 +206,15 @@ pub fn splat_band(
         }
     }
     // The whole band inside one pixel (it is the convex hull of its
-    // corners): ℓ(u) = |line(u)|, affine in u, so weighted = ℓ₀(1 − c) + ℓ₁c.
-    if min[0].floor() == max[0].floor() && min[1].floor() == max[1].floor() {
+    // corners): ℓ(u) = |line(u)|, affine in u, so weighted = ℓ₀(1 − c) + ℓ₁c
+    // for a density of mean c.
+    if one_pixel {
         let (x, y) = (min[0].floor(), min[1].floor());
         if x >= 0.0 && y >= 0.0 && x < width as f64 && y < height as f64 {
             let (l0, l1) = (length(&lo), length(&hi));
-            let c = density.mean();
             emit(
                 (y as usize * width + x as usize) as u32,
-                l0 * (1.0 - c) + l1 * c,
-                0.5 * (l0 + l1),
+                densities.map(|d| l0 * (1.0 - d.mean()) + l1 * d.mean()),
             );
         }
         return;
@@ -212,24 +277,28 @@ pub fn splat_band(
         });
     };
     let mut u0 = cuts[0];
-    let mut at0 = density.cumulative(u0);
+    let mut at0 = densities.map(|d| d.cumulative(u0));
     clip(u0, here);
     for &u1 in &cuts[1..] {
         if u1 - u0 <= 1e-12 {
             continue;
         }
         clip(u1, next);
-        let at1 = density.cumulative(u1);
-        let dp = at1.0 - at0.0;
-        let g = ((at1.1 - at0.1) - u0 * dp) / (u1 - u0);
-        let (w0, w1, du) = (dp - g, g, u1 - u0);
+        let at1 = densities.map(|d| d.cumulative(u1));
+        // Per density, the weights of the lengths at u₀ and at u₁.
+        let w: [(f64, f64); 2] = std::array::from_fn(|k| {
+            let dp = at1[k].0 - at0[k].0;
+            let g = ((at1[k].1 - at0[k].1) - u0 * dp) / (u1 - u0);
+            (dp - g, g)
+        });
+        let weighted = |l0: f64, l1: f64| w.map(|(w0, w1)| l0 * w0 + l1 * w1);
         for &(pixel, l0) in here.iter() {
             let l1 = next.iter().find(|p| p.0 == pixel).map_or(0.0, |p| p.1);
-            emit(pixel, l0 * w0 + l1 * w1, 0.5 * (l0 + l1) * du);
+            emit(pixel, weighted(l0, l1));
         }
         for &(pixel, l1) in next.iter() {
             if !here.iter().any(|p| p.0 == pixel) {
-                emit(pixel, l1 * w1, 0.5 * l1 * du);
+                emit(pixel, weighted(0.0, l1));
             }
         }
         std::mem::swap(here, next);
@@ -242,48 +311,69 @@ mod tests {
     use super::*;
     use crate::test_rng::XorShift;
 
-    /// Each density is non-negative, has ∫ p = 1 and mean c, and its
-    /// first moment's cumulative is that of its density (checked by a
-    /// fine midpoint rule of dP); c = ½ is the even density.
+    /// Each density is non-negative, has ∫ p = 1 and its cells' shares
+    /// and means, its first moment's cumulative is that of its density
+    /// (on each of 4000 fine cells, ∫ x p between its ends × ∫ p), and
+    /// with no weight, or
+    /// equal cells of mean ½, it is even.
     #[test]
-    fn densities_keep_flux_and_mean() {
-        for i in 0..=100 {
-            let d = Density::with_mean(i as f64 / 100.0);
-            let c = d.mean();
+    fn densities_keep_flux_and_shares() {
+        let mut rng = XorShift::new(0xCE11_5EED_0000_0042);
+        for case in 0..200 {
+            let n = 1 + case % MOST_CELLS;
+            let weights: Vec<f64> = (0..n).map(|_| rng.unit() * rng.unit()).collect();
+            let means: Vec<f64> = (0..n).map(|_| rng.unit()).collect();
+            let moments: Vec<f64> = weights.iter().zip(&means).map(|(w, c)| w * c).collect();
+            let total: f64 = weights.iter().sum();
+            let d = Density::cells(&weights, &moments);
             let (p1, m1) = d.cumulative(1.0);
-            assert!((p1 - 1.0).abs() < 1e-12, "c {c}: ∫ p = {p1}");
-            assert!((m1 - c).abs() < 1e-12, "c {c}: mean {m1}");
+            assert!((p1 - 1.0).abs() < 1e-12, "{weights:?}: ∫ p = {p1}");
+            assert!((m1 - d.mean()).abs() < 1e-12, "{weights:?}: mean {m1}");
+            for (i, w) in weights.iter().enumerate() {
+                let (a, b) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+                let (lo, hi) = (d.cumulative(a), d.cumulative(b));
+                let share = hi.0 - lo.0;
+                assert!((share - w / total).abs() < 1e-12, "{weights:?}: cell {i}");
+                // The cell's mean, in fractions of the cell.
+                let mean = ((hi.1 - lo.1) / share - a) * n as f64;
+                assert!(
+                    (mean - means[i]).abs() < 1e-9,
+                    "{means:?}: cell {i} mean {mean}"
+                );
+            }
             let fine = 4000;
-            let (mut prev, mut moment) = ((0.0, 0.0), 0.0);
+            let mut prev = (0.0, 0.0);
             for k in 1..=fine {
                 let x = k as f64 / fine as f64;
                 let now = d.cumulative(x);
-                assert!(now.0 >= prev.0 - 1e-15, "c {c}: P falls at {x}");
-                moment += (now.0 - prev.0) * (x - 0.5 / fine as f64);
-                // P₁ against the midpoint rule, cell by cell.
-                if (0.02..=0.98).contains(&c) {
-                    let cell = now.1 - prev.1;
-                    let mid = (now.0 - prev.0) * (x - 0.5 / fine as f64);
-                    assert!((cell - mid).abs() < 1e-6, "c {c} x {x}: {cell} vs {mid}");
-                }
+                assert!(now.0 >= prev.0 - 1e-15, "{weights:?}: P falls at {x}");
+                // ∫ x p over [x − h, x] lies between (x − h) ΔP and x ΔP.
+                let (dp, dp1, h) = (now.0 - prev.0, now.1 - prev.1, 1.0 / fine as f64);
+                assert!(
+                    dp1 >= (x - h) * dp - 1e-15 && dp1 <= x * dp + 1e-15,
+                    "{weights:?} {means:?} at {x}: {dp1} for {dp}"
+                );
                 prev = now;
             }
-            if (0.02..=0.98).contains(&c) {
-                assert!((moment - c).abs() < 1e-5, "c {c}: moment {moment}");
-            }
         }
-        let even = Density::even();
-        for k in 0..=10 {
-            let u = k as f64 / 10.0;
-            let (p, p1) = even.cumulative(u);
-            assert!((p - u).abs() < 1e-15 && (p1 - 0.5 * u * u).abs() < 1e-15);
+        for d in [
+            Density::even(),
+            Density::cells(&[0.0; 3], &[0.0; 3]),
+            Density::cells(&[f64::NAN], &[0.3]),
+            Density::cells(&[1.0, 1.0], &[0.5, 0.5]),
+        ] {
+            for k in 0..=10 {
+                let u = k as f64 / 10.0;
+                let (p, p1) = d.cumulative(u);
+                assert!((p - u).abs() < 1e-15 && (p1 - 0.5 * u * u).abs() < 1e-15);
+            }
         }
     }
 
     /// The band splat against many lines drawn across the band (the
     /// midpoint rule in u, each line split by exact length): for random
     /// parallelogram bands from 0.01 to 3 px wide and long, at any angle,
-    /// some reaching off the frame, with densities of any mean, every
+    /// some reaching off the frame, with densities of one to four cells, every
     /// pixel's weighted and even sums agree to 2e-6 of the band's length
     /// (measured 1.9e-7: the midpoint rule's own error over 20,000 lines),
     /// and for bands inside the frame the sums over pixels are the band's
@@ -315,11 +405,15 @@ mod tests {
                 at(-along / 2.0, across / 2.0),
                 at(along / 2.0, across / 2.0),
             );
-            let density = Density::with_mean(rng.unit());
+            let cells = 1 + case % MOST_CELLS;
+            let weights: Vec<f64> = (0..cells).map(|_| rng.unit()).collect();
+            let moments: Vec<f64> = weights.iter().map(|w| w * rng.unit()).collect();
+            let density = Density::cells(&weights, &moments);
+            let densities = [density, Density::even()];
             let pixels = frame.0 * frame.1;
             let (mut weighted, mut even) = (vec![0.0; pixels], vec![0.0; pixels]);
             let mut scratch = BandScratch::default();
-            splat_band(lo, hi, density, frame, &mut scratch, |p, w, e| {
+            splat_band(lo, hi, &densities, frame, &mut scratch, |p, [w, e]| {
                 weighted[p as usize] += w;
                 even[p as usize] += e;
             });

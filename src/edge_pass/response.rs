@@ -661,9 +661,9 @@ mod tests {
     }
 
     /// Each slice's share, not only their sum: the renderer cuts a sweep
-    /// into slices about 0.05 px wide, much narrower than the pieces the
-    /// integrand needs, and a piece that slice bounds cross is split by
-    /// its interpolating polynomial. Against adaptive quadrature of each
+    /// into cells about 0.1 px or 0.1 rad wide (two to a slice), much
+    /// narrower than the pieces the integrand needs, and a piece that cell
+    /// bounds cross is split by its interpolating polynomial. Against adaptive quadrature of each
     /// slice, over roughness 0.05–1, turning angles 30°–150° and 36
     /// light/view pairs, in 40 slices: every slice's specular part and
     /// first moment within 1e-5 of the whole sweep's (measured 1.2e-6 and

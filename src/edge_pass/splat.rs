@@ -1,5 +1,5 @@
 //! The luminous wireframe: every annotated edge's fillet drawn as a bundle
-//! of lines, each carrying exactly the flux that its slice of the fillet
+//! of bands, each carrying exactly the flux that its slice of the fillet
 //! reflects, split over pixels by exact box-filter coverage.
 //!
 //! For edge P0→P1 with frame (U, W), sweep [φ0, φ1] and radius r, the
@@ -8,7 +8,8 @@
 //!   concave: X = P(t) + b r / cos(θ/2) − r N(φ)
 //! with b = N((φ0 + φ1)/2) the bisector and θ = φ1 − φ0 (physics notes §1);
 //! the surface normal is N(φ) in both cases. The sweep is cut into slices
-//! no wider than 0.05 px on screen; a slice is walked along the edge in
+//! no wider than 0.2 px on screen and 0.2 rad of φ, each of two equal
+//! cells of φ; a slice is walked along the edge in
 //! steps of at most half a pixel. At nodes along the edge (close enough
 //! that each light's half vector turns by at most 5% of the lobe's width
 //! between them, and at most 8 px apart; the steps interpolate between
@@ -19,12 +20,15 @@
 //! K = |n_s·J m| / |T × V|, where J is
 //! the projection's Jacobian at the point, n_s the line's screen normal and
 //! m = T × V / |T × V|, so that the projected width of a strip r dφ is
-//! r K (N·V) dφ for every φ. The slice is drawn as up to five straight
-//! lines across its width (a 3D line projects to a line), sharing S by the
-//! integrand's values there; a line piece of screen length ℓ inside a pixel
-//! adds its share of S ℓ to it, and its share of the coverage
-//! r K ∫(N·V)⁺ dφ ℓ to the A layer. Against a brute-force integral over
-//! the fillet surface ([`super::brute`]) the per-pixel error is 0.3%.
+//! r K (N·V) dφ for every φ. The slice is drawn as the band between its
+//! two bound lines on screen (a 3D line projects to a line): its specular
+//! flux spread across the band as the φ-integral finds it, each cell's
+//! share at that cell's first moment ([`super::band::Density`]), its
+//! diffuse flux and its coverage r K ∫(N·V)⁺ dφ evenly, and each split
+//! over pixels by exact area ([`super::band::splat_band`]): a line piece
+//! of screen length ℓ inside a pixel adds S ℓ to it, integrated across the
+//! band. Against a brute-force integral over the fillet surface
+//! ([`super::brute`]) the per-pixel error is 0.25–0.55%.
 //!
 //! Visibility comes from the face pass's sample buffers, not a depth bias:
 //! at the slice point's nearest sample, the fillet is hidden only when the
@@ -41,18 +45,27 @@ use std::cell::Cell;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::band::{splat_band, within_one_pixel, BandScratch, Density};
 use super::response::facing_measure;
 use crate::render::bvh::Bvh;
 use crate::render::face::FaceBuffers;
 use crate::render::scene::{Scene, WorldEdge};
 use crate::shade::principled::Prepared;
 
-/// Widest slice on screen, in pixels.
-const SLICE_PX: f64 = 0.05;
-/// Widest sub-line spacing inside a slice, in pixels, and the most
-/// sub-lines a slice is drawn as.
-const SUBLINE_PX: f64 = 0.01;
-const MAX_SUBLINES: usize = 5;
+/// Widest slice on screen, in pixels, and in φ, in radians. A slice is
+/// the unit of visibility (one face-pass sample is 0.25 px across), of
+/// the projection factor K and of the irradiance; its cells place its
+/// flux. The angle matters at a sub-pixel fillet, where 0.2 px of screen
+/// can be half its sweep.
+const SLICE_PX: f64 = 0.2;
+const SLICE_RAD: f64 = 0.2;
+/// Cells per slice, over which the splat spreads the slice's specular flux
+/// as the φ-integral finds it (each cell's share at its own first moment;
+/// at most [`super::band::MOST_CELLS`]). Against the brute force, two
+/// cells place a sharp highlight as well as four (sub-pixel box RMSE
+/// 0.56% and 0.55%), and one cell (the slice's own moment) does not
+/// (0.81%).
+const CELLS: usize = 2;
 /// The fillet's light is computed at nodes along the edge, and the splat
 /// steps between interpolate it linearly: nodes at most LIGHT_PX apart on
 /// screen, and close enough that each light's half vector, relative to the
@@ -96,53 +109,15 @@ pub struct EdgeBuffers {
 struct SliceLight {
     specular: [f64; 3],
     diffuse: [f64; 3],
-    /// Grey specular flux, and its first moment across the slice (in
-    /// fractions of the slice's width from its φ-start): where in the slice
-    /// the highlight sits.
-    grey: f64,
-    moment: f64,
+    /// Grey specular flux in each of the slice's CELLS equal cells of φ,
+    /// and its first moment in each (in fractions of the cell from its
+    /// φ-start): where in the slice the highlight sits.
+    cells: [f64; CELLS],
+    cell_moments: [f64; CELLS],
     /// The slice's centre point and projection factor K there (where the
     /// slice was needed and lit), which a splat step at the node's own
     /// parameter reuses.
     frame: Option<(DVec3, f64)>,
-}
-
-/// Shares of a slice's flux among its `n` sub-lines (equal cells of
-/// [0, 1] across the slice) for a density p on [0, 1] with mean `c` (the
-/// slice's first moment): linear, p = 1 + 12(c − ½)(x − ½), for
-/// 1/3 ≤ c ≤ 2/3; p ∝ x^m with mean (m + 1)/(m + 2) = c above, mirrored
-/// below. Both are non-negative, match the slice's flux and first moment
-/// exactly, and meet at c = 2/3 (p = 2x).
-fn sub_shares(c: f64, n: usize) -> [f64; MAX_SUBLINES] {
-    let mut out = [0.0; MAX_SUBLINES];
-    let n = n.clamp(1, MAX_SUBLINES);
-    let mut prev = 0.0;
-    for (k, share) in out.iter_mut().enumerate().take(n) {
-        let next = cumulative_share(c, (k + 1) as f64 / n as f64);
-        *share = next - prev;
-        prev = next;
-    }
-    out
-}
-
-/// ∫ p over [0, x] for the density of [`sub_shares`] with mean `c`.
-fn cumulative_share(c: f64, x: f64) -> f64 {
-    let c = if c.is_finite() {
-        c.clamp(0.0, 1.0)
-    } else {
-        0.5
-    };
-    if c < 0.5 {
-        // The mirror image of the density with mean 1 − c.
-        return 1.0 - cumulative_share(1.0 - c, 1.0 - x);
-    }
-    if c <= 2.0 / 3.0 {
-        let b = 12.0 * (c - 0.5);
-        x + 0.5 * b * (x * x - x)
-    } else {
-        let m = (2.0 * c - 1.0) / (1.0 - c).max(1e-12);
-        x.max(0.0).powf(m + 1.0)
-    }
 }
 
 /// This edge's splats, merged per pixel within one splat step.
@@ -190,13 +165,6 @@ impl EdgeSplats {
             cut: cut as f32,
         });
     }
-}
-
-/// The pixel holding screen point `p`, if it is on screen.
-fn pixel_of(p: (f64, f64, f64), width: usize, height: usize) -> Option<u32> {
-    let (x, y) = (p.0.floor(), p.1.floor());
-    (x >= 0.0 && y >= 0.0 && x < width as f64 && y < height as f64)
-        .then(|| (y as usize * width + x as usize) as u32)
 }
 
 /// One pixel's share of one edge.
@@ -559,21 +527,26 @@ fn draw_edge(
         return out.splats;
     }
     let steps = ((screen_len / STEP_PX).ceil() as usize).clamp(1, 1 << 16);
-    let slices = ((r_px * (phi1 - phi0) / SLICE_PX).ceil() as usize).clamp(1, 256);
-    let slice_px = r_px * (phi1 - phi0) / slices as f64;
-    let sublines = ((slice_px / SUBLINE_PX).ceil() as usize).clamp(1, MAX_SUBLINES);
+    let slices = ((r_px * (phi1 - phi0) / SLICE_PX).ceil() as usize)
+        .max(((phi1 - phi0) / SLICE_RAD).ceil() as usize)
+        .clamp(1, 256);
     let bounds: Vec<f64> = (0..=slices)
         .map(|i| phi0 + (phi1 - phi0) * i as f64 / slices as f64)
+        .collect();
+    // The slices' cells, for where the flux sits in each: slice s's bounds
+    // are cell bounds s × CELLS and (s + 1) × CELLS.
+    let cell_bounds: Vec<f64> = (0..=slices * CELLS)
+        .map(|i| phi0 + (phi1 - phi0) * i as f64 / (slices * CELLS) as f64)
         .collect();
     // Normals at the slices' centres and bounds, shared by every step.
     let centre_normals: Vec<DVec3> = (0..slices)
         .map(|s| normal(0.5 * (bounds[s] + bounds[s + 1])))
         .collect();
-    // At the bounds N(φ) = cos φ U + sin φ W, and M(φ) = sin φ U − cos φ W,
-    // the antiderivative of N(φ): a slice that faces the viewer at both
-    // bounds (so throughout, being shorter than π) has
+    // At the cell bounds N(φ) = cos φ U + sin φ W, and M(φ) = sin φ U −
+    // cos φ W, the antiderivative of N(φ): a slice that faces the viewer at
+    // both bounds (so throughout, being shorter than π) has
     // ∫ N·V dφ = V·(M(hi) − M(lo)). One sine and cosine per bound serve both.
-    let bound_frames: Vec<(DVec3, DVec3)> = bounds
+    let bound_frames: Vec<(DVec3, DVec3)> = cell_bounds
         .iter()
         .map(|&b| {
             let (sin, cos) = super::trig::sin_cos(b);
@@ -581,21 +554,21 @@ fn draw_edge(
         })
         .collect();
     let facing_width = |s: usize, v: DVec3| {
-        let ((n0, m0), (n1, m1)) = (bound_frames[s], bound_frames[s + 1]);
+        let (lo, hi) = (s * CELLS, (s + 1) * CELLS);
+        let ((n0, m0), (n1, m1)) = (bound_frames[lo], bound_frames[hi]);
         if n0.dot(v) >= 0.0 && n1.dot(v) >= 0.0 {
             v.dot(m1 - m0).max(0.0)
         } else {
-            facing_measure(e.u, e.w, bounds[s], bounds[s + 1], v)
+            facing_measure(e.u, e.w, cell_bounds[lo], cell_bounds[hi], v)
         }
     };
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
-    // The pixels a line crosses, allocated at the first line that needs
-    // them (a step of about half a pixel crosses three at most, within the
-    // first allocation's room of four), so that edges whose lines all lie
-    // inside one pixel allocate none.
-    let (mut pieces, mut last_pieces) = (Vec::new(), Vec::new());
+    // The band splat's buffers, allocated at the first band that crosses
+    // a pixel line, so that edges whose bands all lie inside one pixel
+    // allocate none.
+    let mut band = BandScratch::default();
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
     // (without the factor r), and where in the slice the specular flux
@@ -651,14 +624,14 @@ fn draw_edge(
         let theta_s = nbt.dot(sw).atan2(nbt.dot(su));
         let (shade_bounds, jac) = if theta_s > 1e-9 {
             (
-                bounds
+                cell_bounds
                     .iter()
                     .map(|b| (b - phi0) / (phi1 - phi0) * theta_s)
                     .collect::<Vec<f64>>(),
                 (phi1 - phi0) / theta_s,
             )
         } else {
-            (bounds.clone(), 1.0)
+            (cell_bounds.clone(), 1.0)
         };
         // Per needed slice: its centre point, view direction and K.
         for (s, light) in out.iter_mut().enumerate() {
@@ -693,8 +666,9 @@ fn draw_edge(
                 .filter(|&s| closed_form && need[s])
                 .map(|s| (s, s + 1));
             for (g, g_end) in whole.into_iter().chain(each) {
+                let (c, c_end) = (g * CELLS, g_end * CELLS);
                 let xg = point(
-                    to_geometric(0.5 * (shade_bounds[g] + shade_bounds[g_end])),
+                    to_geometric(0.5 * (shade_bounds[c] + shade_bounds[c_end])),
                     t,
                 );
                 let vg = cam.view_direction(xg);
@@ -724,13 +698,14 @@ fn draw_edge(
                 let q = super::response::slice_responses_along(
                     su,
                     sw,
-                    &shade_bounds[g..=g_end],
+                    &shade_bounds[c..=c_end],
                     inc_g.to_light,
                     vg,
                     material,
                     &cosines,
                 );
-                for (s, q) in (g..g_end).zip(&q) {
+                for (cell, q) in (c..c_end).zip(&q) {
+                    let s = cell / CELLS;
                     let Some((x, k)) = out[s].frame else {
                         continue;
                     };
@@ -744,20 +719,23 @@ fn draw_edge(
                         out[s].specular[c] += jac * k * irr[c] * q.specular[c];
                         out[s].diffuse[c] += jac * k * irr[c] * q.diffuse[c];
                     }
-                    // The moment in fractions of the slice's width.
+                    // Where in the slice the specular flux sits: its grey
+                    // flux per cell, and its moment in the cell.
                     let grey_q = q.specular[0] + q.specular[1] + q.specular[2];
-                    let (lo, hi) = (shade_bounds[s], shade_bounds[s + 1]);
+                    let (lo, hi) = (shade_bounds[cell], shade_bounds[cell + 1]);
                     let weight = jac * k * grey_irr;
-                    out[s].grey += weight * grey_q;
-                    out[s].moment += weight * (q.moment - lo * grey_q) / (hi - lo);
+                    out[s].cells[cell % CELLS] += weight * grey_q;
+                    out[s].cell_moments[cell % CELLS] +=
+                        weight * (q.moment - lo * grey_q) / (hi - lo);
                 }
             }
         }
         out
     };
 
-    // Pass 1: per splat step, the screen frame and which slices are seen.
-    // Which slices each step sees: `seen[first..first + slices]`.
+    // Pass 1: per splat step, the screen frame and which cells are seen
+    // (at each cell's centre): `seen[first..first + slices × CELLS]`, slice
+    // s's cells from first + s × CELLS.
     struct Step {
         t: f64,
         view: DVec3,
@@ -766,7 +744,10 @@ fn draw_edge(
         first: usize,
     }
     let mut step_list = Vec::with_capacity(steps);
-    let mut seen = Vec::with_capacity(steps * slices);
+    let cell_normals: Vec<DVec3> = (0..slices * CELLS)
+        .map(|c| normal(0.5 * (cell_bounds[c] + cell_bounds[c + 1])))
+        .collect();
+    let mut seen = Vec::with_capacity(steps * slices * CELLS);
     for j in 0..steps {
         let t = ta + dt * (j as f64 + 0.5);
         let mid = point(phi0 + half, t);
@@ -781,7 +762,7 @@ fn draw_edge(
             continue;
         }
         let first = seen.len();
-        seen.extend(centre_normals.iter().map(|&n| {
+        seen.extend(cell_normals.iter().map(|&n| {
             cam.project(at(n, t))
                 .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
         }));
@@ -846,10 +827,15 @@ fn draw_edge(
     };
     // Node k needs `need[k * slices..(k + 1) * slices]`.
     let mut need = vec![false; nodes * slices];
+    let slice_seen = |st: &Step, s: usize| {
+        seen[st.first + s * CELLS..st.first + (s + 1) * CELLS]
+            .iter()
+            .any(|&c| c)
+    };
     for st in &step_list {
         let (k0, k1, _) = bracket(st.t);
         for s in 0..slices {
-            if seen[st.first + s] {
+            if slice_seen(st, s) {
                 need[k0 * slices + s] = true;
                 need[k1 * slices + s] = true;
             }
@@ -865,10 +851,10 @@ fn draw_edge(
         })
         .collect();
 
-    // Pass 3: splat every step. Each step projects the slice bounds it
+    // Pass 3: splat every step. Each step projects the cell bounds it
     // needs once (`bound_ends`, cleared per step).
-    let mut bound_ends: Vec<Option<Option<_>>> = vec![None; slices + 1];
-    let (width_px, height_px) = (cam.width, cam.height);
+    let mut bound_ends: Vec<Option<Option<_>>> = vec![None; slices * CELLS + 1];
+    let frame = (cam.width, cam.height);
     for st in &step_list {
         let (t, view, c_mid, n_s) = (st.t, st.view, st.c_mid, st.n_s);
         out.begin_step();
@@ -880,21 +866,34 @@ fn draw_edge(
         };
         let (t_start, t_end) = (t - 0.5 * dt, t + 0.5 * dt);
         for (s, (l0, l1)) in (0..slices)
-            .filter(|&s| seen[st.first + s])
+            .filter(|&s| slice_seen(st, s))
             .filter_map(|s| lights.map(|l| (s, l)))
         {
             let mix = |a: f64, b: f64| a * (1.0 - f) + b * f;
             let mix3 = |a: [f64; 3], b: [f64; 3]| [0, 1, 2].map(|c| mix(a[c], b[c]) * e.radius);
             let (l0, l1) = (&l0[s], &l1[s]);
-            let spec = mix3(l0.specular, l1.specular);
-            let diff = mix3(l0.diffuse, l1.diffuse);
-            let grey = mix(l0.grey, l1.grey);
-            let centroid = if grey > 0.0 {
-                mix(l0.moment, l1.moment) / grey
+            // A slice partly hidden keeps its seen cells' light: their
+            // share of its grey specular flux, and of its diffuse flux and
+            // coverage evenly.
+            let cell_seen: [bool; CELLS] = std::array::from_fn(|c| seen[st.first + s * CELLS + c]);
+            let cells_all: [f64; CELLS] = std::array::from_fn(|c| mix(l0.cells[c], l1.cells[c]));
+            let keep = |c: usize, v: f64| if cell_seen[c] { v } else { 0.0 };
+            let cells: [f64; CELLS] = std::array::from_fn(|c| keep(c, cells_all[c]));
+            let moments: [f64; CELLS] =
+                std::array::from_fn(|c| keep(c, mix(l0.cell_moments[c], l1.cell_moments[c])));
+            let seen_share = cell_seen.iter().filter(|&&c| c).count() as f64 / CELLS as f64;
+            let grey_all: f64 = cells_all.iter().sum();
+            let spec_share = if grey_all > 0.0 {
+                cells.iter().sum::<f64>() / grey_all
             } else {
-                0.5
+                seen_share
             };
-            let shares = sub_shares(centroid, sublines);
+            let spec = mix3(l0.specular, l1.specular).map(|v| v * spec_share);
+            let diff = mix3(l0.diffuse, l1.diffuse).map(|v| v * seen_share);
+            let seen_cells = Density::cells(
+                &cell_seen.map(|c| f64::from(u8::from(c))),
+                &cell_seen.map(|c| 0.5 * f64::from(u8::from(c))),
+            );
             // The fillet's own coverage: its projected width at this step
             // (at a node's own parameter, with the node's K).
             let cached = (f == 0.0 && node_t(k0) == t).then_some(l0.frame).flatten();
@@ -906,118 +905,61 @@ fn draw_edge(
                 }
             };
             let vs = cam.view_direction(xs);
-            let width = k.map_or(0.0, |k| e.radius * k * facing_width(s, vs));
+            let width = k.map_or(0.0, |k| e.radius * k * facing_width(s, vs)) * seen_share;
             if width <= 0.0 && spec.iter().chain(&diff).all(|&v| v <= 0.0) {
                 continue;
             }
-            // The slice as `sublines` lines across its width: the specular
-            // flux shared by where it sits in the slice, the diffuse flux
-            // and the coverage evenly. A slice that straddles a pixel
-            // boundary then splits its flux as the surface does.
-            let even = 1.0 / sublines as f64;
-            // The slice's bound lines on screen; its sub-lines lie between
-            // them (the arc between two bounds departs from their chord by
-            // r(1 − cos(Δφ/2)), under 1e-3 of a slice's width).
+            // The slice's bound lines on screen; the band between them holds
+            // it, the specular flux spread across it by where it sits in the
+            // slice, the diffuse flux and the coverage evenly, each split
+            // over pixels by exact area. Within one pixel that is all; a
+            // band that crosses a pixel line is drawn as its cells' bands,
+            // so that where the flux sits on screen departs from the fillet
+            // only by within a cell: the arc between two bounds Δφ apart
+            // departs from their chord by r(1 − cos(Δφ/2)), and the fillet
+            // point at a fraction of the way from one to the other from that
+            // fraction of the chord by as much.
             let mut bound_line = |i: usize| {
                 *bound_ends[i].get_or_insert_with(|| {
                     let n = bound_frames[i].0;
-                    cam.project(at(n, t_start)).zip(cam.project(at(n, t_end)))
+                    cam.project(at(n, t_start))
+                        .zip(cam.project(at(n, t_end)))
+                        .map(|(a, b)| ([a.0, a.1], [b.0, b.1]))
                 })
             };
-            let (Some(lo), Some(hi)) = (bound_line(s), bound_line(s + 1)) else {
+            let (Some(lo), Some(hi)) = (bound_line(s * CELLS), bound_line((s + 1) * CELLS)) else {
                 continue;
             };
-            let mut ends_buf = [None; MAX_SUBLINES];
-            for (k, end) in ends_buf.iter_mut().enumerate().take(sublines) {
-                let f = (k as f64 + 0.5) / sublines as f64;
-                let mix = |a: (f64, f64, f64), b: (f64, f64, f64)| {
-                    (
-                        a.0 + (b.0 - a.0) * f,
-                        a.1 + (b.1 - a.1) * f,
-                        a.2 + (b.2 - a.2) * f,
-                    )
-                };
-                *end = Some((mix(lo.0, hi.0), mix(lo.1, hi.1)));
-            }
-            let ends = &ends_buf[..sublines];
-            // Sub-lines of total length `even_len` in one pixel, holding
-            // `spec_len` of it as weighted by their specular shares.
-            let add_lengths = |out: &mut EdgeSplats, pixel: u32, spec_len: f64, even_len: f64| {
+            let mut add = |pixel: u32, spec_len: f64, even_len: f64| {
                 out.add(
                     pixel,
                     spec.map(|v| v * spec_len),
                     diff.map(|v| v * even_len),
                     width * even_len,
                     0.0,
-                );
+                )
             };
-            // The four corners in one pixel hold every sub-line there.
-            let corners = [lo.0, lo.1, hi.0, hi.1].map(|p| pixel_of(p, width_px, height_px));
-            let one_pixel = match corners {
-                [Some(p), ..] if corners.iter().all(|&c| c == Some(p)) => Some(Some(p)),
-                _ => None,
-            };
-            if let Some(Some(pixel)) = one_pixel {
-                // Every sub-line lies inside one pixel: one splat.
-                let (mut spec_len, mut even_len) = (0.0, 0.0);
-                for (k, ends) in ends.iter().enumerate() {
-                    let (a, b) = ends.expect("checked above");
-                    let l = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-                    spec_len += shares[k] * l;
-                    even_len += even * l;
-                }
-                add_lengths(&mut out, pixel, spec_len, even_len);
+            if within_one_pixel(&lo, &hi) {
+                let densities = [Density::cells(&cells, &moments), seen_cells];
+                splat_band(lo, hi, &densities, frame, &mut band, |pixel, [w, even]| {
+                    add(pixel, w, even)
+                });
                 continue;
             }
-            if sublines > 1 {
-                // The first and last sub-lines, clipped; where they cross
-                // the same pixels in the same order, no pixel corner lies
-                // between them, so every sub-line between crosses those
-                // pixels too, and its length in each is interpolated
-                // between theirs (the sub-lines' ends are affine in their
-                // place across the slice, so this is exact for parallel
-                // lines; a slice's lines meet only at the edge's vanishing
-                // point, and the error is of the order of the slice's
-                // width over the distance to it squared).
-                let clip = |k: usize, out: &mut Vec<(u32, f64)>| {
-                    out.clear();
-                    if let Some((a, b)) = ends[k] {
-                        clip_to_pixels([a.0, a.1], [b.0, b.1], width_px, height_px, out);
-                    }
-                };
-                clip(0, &mut pieces);
-                clip(sublines - 1, &mut last_pieces);
-                let same = pieces.len() == last_pieces.len()
-                    && pieces.iter().zip(&last_pieces).all(|(p, q)| p.0 == q.0);
-                if same && ends.iter().all(Option::is_some) {
-                    // Sub-line k lies at g = k/(n − 1) from the first to
-                    // the last: Σ shares[k] (1 − g) and Σ shares[k] g.
-                    let to_last: f64 = (0..sublines)
-                        .map(|k| shares[k] * k as f64 / (sublines - 1) as f64)
-                        .sum();
-                    let to_first: f64 = shares[..sublines].iter().sum::<f64>() - to_last;
-                    for (&(pixel, l0), &(_, l1)) in pieces.iter().zip(&last_pieces) {
-                        let (spec_len, even_len) = (to_first * l0 + to_last * l1, 0.5 * (l0 + l1));
-                        add_lengths(&mut out, pixel, spec_len, even_len);
-                    }
-                    continue;
-                }
-            }
-            for (k, ends) in ends.iter().enumerate() {
-                let Some((a, b)) = *ends else {
+            let (grey, seen_count) = (
+                cells.iter().sum::<f64>(),
+                cell_seen.iter().filter(|&&c| c).count() as f64,
+            );
+            for c in (0..CELLS).filter(|&c| cell_seen[c]) {
+                let (Some(a), Some(b)) = (bound_line(s * CELLS + c), bound_line(s * CELLS + c + 1))
+                else {
                     continue;
                 };
-                pieces.clear();
-                clip_to_pixels([a.0, a.1], [b.0, b.1], width_px, height_px, &mut pieces);
-                for &(pixel, l) in &pieces {
-                    out.add(
-                        pixel,
-                        spec.map(|v| v * shares[k] * l),
-                        diff.map(|v| v * even * l),
-                        width * even * l,
-                        0.0,
-                    );
-                }
+                let spec_share = if grey > 0.0 { cells[c] / grey } else { 0.0 };
+                let densities = [Density::cells(&[cells[c]], &[moments[c]]), Density::even()];
+                splat_band(a, b, &densities, frame, &mut band, |pixel, [w, even]| {
+                    add(pixel, spec_share * w, even / seen_count)
+                });
             }
         }
         // The face strips the fillet replaces, seen from their front.
@@ -1032,34 +974,29 @@ fn draw_edge(
             let jd = cam.project_vector(c_mid, into);
             let width_px = (n_s[0] * jd[0] + n_s[1] * jd[1]).abs() * strip;
             let parts = ((width_px / SLICE_PX).ceil() as usize).clamp(1, 256);
-            for k in 0..parts {
-                let along = strip * (k as f64 + 0.5) / parts as f64;
+            // Part k is the band between `along` = strip k / parts and
+            // strip (k + 1) / parts, judged visible at its centre.
+            let line = |along: f64| {
                 let at = |tt: f64| e.p0 + axis * tt + into * along;
-                let Some((sx, sy, depth)) = cam.project(at(t)) else {
-                    continue;
-                };
-                if !visible(sx, sy, depth) {
-                    continue;
+                cam.project(at(t_start))
+                    .zip(cam.project(at(t_end)))
+                    .map(|(a, b)| ([a.0, a.1], [b.0, b.1]))
+            };
+            let cut = width_px / parts as f64;
+            let mut lo = line(0.0);
+            for k in 0..parts {
+                let hi = line(strip * (k + 1) as f64 / parts as f64);
+                let centre = e.p0 + axis * t + into * (strip * (k as f64 + 0.5) / parts as f64);
+                let seen = cam
+                    .project(centre)
+                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth));
+                if let (true, Some(a), Some(b)) = (seen, lo, hi) {
+                    let even = [Density::even(); 2];
+                    splat_band(a, b, &even, frame, &mut band, |pixel, [even, _]| {
+                        out.add(pixel, [0.0; 3], [0.0; 3], 0.0, cut * even)
+                    });
                 }
-                let (Some(a), Some(b)) = (cam.project(at(t_start)), cam.project(at(t_end))) else {
-                    continue;
-                };
-                let cut = width_px / parts as f64;
-                if let (Some(pa), Some(pb)) = (
-                    pixel_of(a, cam.width, cam.height),
-                    pixel_of(b, cam.width, cam.height),
-                ) {
-                    if pa == pb {
-                        let l = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-                        out.add(pa, [0.0; 3], [0.0; 3], 0.0, cut * l);
-                        continue;
-                    }
-                }
-                pieces.clear();
-                clip_to_pixels([a.0, a.1], [b.0, b.1], cam.width, cam.height, &mut pieces);
-                for &(pixel, l) in &pieces {
-                    out.add(pixel, [0.0; 3], [0.0; 3], 0.0, cut * l);
-                }
+                lo = hi;
             }
         }
     }
@@ -1183,48 +1120,6 @@ pub fn render_edges(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The sub-line shares are the cell integrals of a non-negative density
-    /// on [0, 1] with the slice's flux and first moment: they sum to one,
-    /// their moment (each cell's own centroid, by a fine midpoint rule of
-    /// the same density) is `c`, and c = ½ is the even split.
-    #[test]
-    fn sub_line_shares_keep_flux_and_moment() {
-        for n in 1..=MAX_SUBLINES {
-            for i in 0..=100 {
-                let c = i as f64 / 100.0;
-                let shares = sub_shares(c, n);
-                let sum: f64 = shares.iter().sum();
-                assert!((sum - 1.0).abs() < 1e-12, "n {n} c {c}: sum {sum}");
-                assert!(shares.iter().all(|&s| s >= 0.0), "n {n} c {c}: {shares:?}");
-                assert!(shares[n..].iter().all(|&s| s == 0.0));
-                if n > 1 && (0.01..=0.99).contains(&c) {
-                    // The density itself, from the shares of a fine split.
-                    let fine = 2000;
-                    let mut moment = 0.0;
-                    let mut prev = 0.0;
-                    for k in 0..fine {
-                        let x1 = (k + 1) as f64 / fine as f64;
-                        // ∫ p over [0, x1] from the n-cell shares is exact
-                        // only at cell ends: use the closed form instead.
-                        let cum = cumulative_share(c, x1);
-                        moment += (cum - prev) * (k as f64 + 0.5) / fine as f64;
-                        prev = cum;
-                    }
-                    assert!((moment - c).abs() < 1e-4, "n {n} c {c}: moment {moment}");
-                    for (k, s) in shares.iter().take(n).enumerate() {
-                        let cell = cumulative_share(c, (k + 1) as f64 / n as f64)
-                            - cumulative_share(c, k as f64 / n as f64);
-                        assert!((s - cell).abs() < 1e-12);
-                    }
-                }
-            }
-            let even = sub_shares(0.5, n);
-            assert!(even[..n]
-                .iter()
-                .all(|&s| (s - 1.0 / n as f64).abs() < 1e-12));
-        }
-    }
 
     /// Remembering the last triangle judged against an edge's own faces
     /// changes the work, not the answer: at points near every edge of the
