@@ -881,19 +881,16 @@ fn draw_edge(
             let cells: [f64; CELLS] = std::array::from_fn(|c| keep(c, cells_all[c]));
             let moments: [f64; CELLS] =
                 std::array::from_fn(|c| keep(c, mix(l0.cell_moments[c], l1.cell_moments[c])));
-            let seen_share = cell_seen.iter().filter(|&&c| c).count() as f64 / CELLS as f64;
-            let grey_all: f64 = cells_all.iter().sum();
+            let seen_count = cell_seen.iter().filter(|&&c| c).count() as f64;
+            let seen_share = seen_count / CELLS as f64;
+            let (grey_all, grey) = (cells_all.iter().sum::<f64>(), cells.iter().sum::<f64>());
             let spec_share = if grey_all > 0.0 {
-                cells.iter().sum::<f64>() / grey_all
+                grey / grey_all
             } else {
                 seen_share
             };
             let spec = mix3(l0.specular, l1.specular).map(|v| v * spec_share);
             let diff = mix3(l0.diffuse, l1.diffuse).map(|v| v * seen_share);
-            let seen_cells = Density::cells(
-                &cell_seen.map(|c| f64::from(u8::from(c))),
-                &cell_seen.map(|c| 0.5 * f64::from(u8::from(c))),
-            );
             // The fillet's own coverage: its projected width at this step
             // (at a node's own parameter, with the node's K).
             let cached = (f == 0.0 && node_t(k0) == t).then_some(l0.frame).flatten();
@@ -940,16 +937,17 @@ fn draw_edge(
                 )
             };
             if within_one_pixel(&lo, &hi) {
+                // The seen cells evenly, for the diffuse flux and coverage.
+                let seen_cells = Density::cells(
+                    &cell_seen.map(|c| f64::from(u8::from(c))),
+                    &cell_seen.map(|c| 0.5 * f64::from(u8::from(c))),
+                );
                 let densities = [Density::cells(&cells, &moments), seen_cells];
                 splat_band(lo, hi, &densities, frame, &mut band, |pixel, [w, even]| {
                     add(pixel, w, even)
                 });
                 continue;
             }
-            let (grey, seen_count) = (
-                cells.iter().sum::<f64>(),
-                cell_seen.iter().filter(|&&c| c).count() as f64,
-            );
             for c in (0..CELLS).filter(|&c| cell_seen[c]) {
                 let (Some(a), Some(b)) = (bound_line(s * CELLS + c), bound_line(s * CELLS + c + 1))
                 else {
