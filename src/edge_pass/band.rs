@@ -147,12 +147,14 @@ pub struct BandScratch {
     next: Vec<(u32, f64)>,
 }
 
-/// Most breakpoints a band is cut at exactly; a band crossing more pixel
-/// lines or corners than this (only one whose ends project far off, just in
-/// front of the near plane) is cut into [`FALLBACK_CUTS`] even intervals
-/// instead, each taken as affine.
-const MOST_CUTS: usize = 64;
-const FALLBACK_CUTS: usize = 16;
+/// Most breakpoints a band is cut at exactly (a fillet slice's band,
+/// 0.2 px by half a pixel, has a few). A band that would need more, one
+/// whose ends project far off just in front of the near plane, is cut
+/// into [`FALLBACK_CUTS`] even intervals instead, each taken as affine:
+/// its totals are kept, but not its split over pixels (0.12 of a
+/// pixel's length off at worst in `band_splat_beyond_most_cuts_keeps_totals`).
+const MOST_CUTS: usize = 4096;
+const FALLBACK_CUTS: usize = 64;
 
 fn lerp(a: [f64; 2], b: [f64; 2], u: f64) -> [f64; 2] {
     [a[0] + (b[0] - a[0]) * u, a[1] + (b[1] - a[1]) * u]
@@ -462,5 +464,66 @@ mod tests {
             );
         }
         eprintln!("band splat against 20,000 lines: worst {worst:.2e} of the band's length");
+    }
+
+    /// Long bands against 20,000 lines: one 40 px long, 2.4 px wide, at a
+    /// slant, cut exactly at its 130 or so breakpoints, agrees in every
+    /// pixel to 2e-6 of the band's length; one 400 px long, beyond
+    /// MOST_CUTS, keeps its totals, and its split over pixels (even
+    /// intervals, each taken as affine) is printed, not bounded.
+    #[test]
+    fn band_splat_beyond_most_cuts_keeps_totals() {
+        let frame = (420usize, 50usize);
+        let (weights, moments) = ([0.3, 0.7], [0.3 * 0.2, 0.7 * 0.9]);
+        let densities = [Density::cells(&weights, &moments), Density::even()];
+        let bands = [
+            (([5.3, 8.2], [45.7, 9.9]), ([5.1, 10.6], [45.5, 12.3]), true),
+            (
+                ([5.3, 8.2], [405.7, 19.9]),
+                ([5.1, 30.6], [405.5, 42.3]),
+                false,
+            ),
+        ];
+        for (lo, hi, exact) in bands {
+            let pixels = frame.0 * frame.1;
+            let mut sums = vec![[0.0; 2]; pixels];
+            let mut scratch = BandScratch::default();
+            splat_band(lo, hi, &densities, frame, &mut scratch, |p, w| {
+                sums[p as usize][0] += w[0];
+                sums[p as usize][1] += w[1];
+            });
+            let length = 0.5 * (super::length(&lo) + super::length(&hi));
+            for k in 0..2 {
+                let total: f64 = sums.iter().map(|s| s[k]).sum();
+                assert!(
+                    (total - length).abs() < 1e-9 * length,
+                    "density {k}: {total} vs {length}"
+                );
+            }
+            let n = 20_000;
+            let mut reference = vec![[0.0; 2]; pixels];
+            let mut pieces = Vec::new();
+            for j in 0..n {
+                let (u0, u1) = (j as f64 / n as f64, (j + 1) as f64 / n as f64);
+                let shares = densities.map(|d| d.cumulative(u1).0 - d.cumulative(u0).0);
+                let u = 0.5 * (u0 + u1);
+                pieces.clear();
+                let (a, b) = (lerp(lo.0, hi.0, u), lerp(lo.1, hi.1, u));
+                clip_to_pixels(a, b, frame.0, frame.1, &mut pieces);
+                for &(p, l) in &pieces {
+                    for k in 0..2 {
+                        reference[p as usize][k] += shares[k] * l;
+                    }
+                }
+            }
+            let worst = (0..pixels)
+                .flat_map(|p| (0..2).map(move |k| (p, k)))
+                .map(|(p, k)| (sums[p][k] - reference[p][k]).abs())
+                .fold(0.0f64, f64::max);
+            eprintln!("band {length:.0} px long: worst pixel {worst:.2e} off");
+            if exact {
+                assert!(worst < 2e-6 * length, "worst pixel {worst}");
+            }
+        }
     }
 }
