@@ -377,7 +377,7 @@ mod tests {
     /// parallelogram bands from 0.01 to 3 px wide and long, at any angle,
     /// some reaching off the frame, with densities of one to four cells, every
     /// pixel's weighted and even sums agree to 2e-6 of the band's length
-    /// (measured 1.9e-7: the midpoint rule's own error over 20,000 lines),
+    /// (measured 6.7e-7: the midpoint rule's own error over 20,000 lines),
     /// and for bands inside the frame the sums over pixels are the band's
     /// totals: its mean length, also when weighted by the density.
     #[test]
