@@ -530,28 +530,30 @@ fn draw_edge(
     let slices = ((r_px * (phi1 - phi0) / SLICE_PX).ceil() as usize)
         .max(((phi1 - phi0) / SLICE_RAD).ceil() as usize)
         .clamp(1, 256);
-    let bounds: Vec<f64> = (0..=slices)
-        .map(|i| phi0 + (phi1 - phi0) * i as f64 / slices as f64)
-        .collect();
     // The slices' cells, for where the flux sits in each: slice s's bounds
     // are cell bounds s × CELLS and (s + 1) × CELLS.
     let cell_bounds: Vec<f64> = (0..=slices * CELLS)
         .map(|i| phi0 + (phi1 - phi0) * i as f64 / (slices * CELLS) as f64)
         .collect();
-    // Normals at the slices' centres and bounds, shared by every step.
+    // The sines and cosines of φ at every half cell, shared by every step:
+    // cell bound i at 2i, cell centre c at 2c + 1, slice centre s at
+    // (2s + 1) × CELLS.
+    let half_cells: Vec<(f64, f64)> =
+        super::trig::sin_cos_steps(phi0, 0.5 * (phi1 - phi0) / (slices * CELLS) as f64)
+            .take(2 * slices * CELLS + 1)
+            .collect();
+    let normal_at = |(sin, cos): (f64, f64)| cos * e.u + sin * e.w;
     let centre_normals: Vec<DVec3> = (0..slices)
-        .map(|s| normal(0.5 * (bounds[s] + bounds[s + 1])))
+        .map(|s| normal_at(half_cells[(2 * s + 1) * CELLS]))
         .collect();
     // At the cell bounds N(φ) = cos φ U + sin φ W, and M(φ) = sin φ U −
     // cos φ W, the antiderivative of N(φ): a slice that faces the viewer at
     // both bounds (so throughout, being shorter than π) has
-    // ∫ N·V dφ = V·(M(hi) − M(lo)). One sine and cosine per bound serve both.
-    let bound_frames: Vec<(DVec3, DVec3)> = cell_bounds
+    // ∫ N·V dφ = V·(M(hi) − M(lo)).
+    let bound_frames: Vec<(DVec3, DVec3)> = half_cells
         .iter()
-        .map(|&b| {
-            let (sin, cos) = super::trig::sin_cos(b);
-            (cos * e.u + sin * e.w, sin * e.u - cos * e.w)
-        })
+        .step_by(2)
+        .map(|&(sin, cos)| (cos * e.u + sin * e.w, sin * e.u - cos * e.w))
         .collect();
     let facing_width = |s: usize, v: DVec3| {
         let (lo, hi) = (s * CELLS, (s + 1) * CELLS);
@@ -745,7 +747,7 @@ fn draw_edge(
     }
     let mut step_list = Vec::with_capacity(steps);
     let cell_normals: Vec<DVec3> = (0..slices * CELLS)
-        .map(|c| normal(0.5 * (cell_bounds[c] + cell_bounds[c + 1])))
+        .map(|c| normal_at(half_cells[2 * c + 1]))
         .collect();
     let mut seen = Vec::with_capacity(steps * slices * CELLS);
     for j in 0..steps {
