@@ -542,22 +542,22 @@ fn draw_edge(
         super::trig::sin_cos_steps(phi0, 0.5 * (phi1 - phi0) / (slices * CELLS) as f64)
             .take(2 * slices * CELLS + 1)
             .collect();
-    let normal_at = |(sin, cos): (f64, f64)| cos * e.u + sin * e.w;
-    let centre_normals: Vec<DVec3> = (0..slices)
-        .map(|s| normal_at(half_cells[(2 * s + 1) * CELLS]))
-        .collect();
-    // At the cell bounds N(φ) = cos φ U + sin φ W, and M(φ) = sin φ U −
-    // cos φ W, the antiderivative of N(φ): a slice that faces the viewer at
-    // both bounds (so throughout, being shorter than π) has
-    // ∫ N·V dφ = V·(M(hi) − M(lo)).
-    let bound_frames: Vec<(DVec3, DVec3)> = half_cells
-        .iter()
-        .step_by(2)
-        .map(|&(sin, cos)| (cos * e.u + sin * e.w, sin * e.u - cos * e.w))
-        .collect();
+    let normal_at = |j: usize| {
+        let (sin, cos) = half_cells[j];
+        cos * e.u + sin * e.w
+    };
+    let centre_normal = |s: usize| normal_at((2 * s + 1) * CELLS);
+    let cell_normal = |c: usize| normal_at(2 * c + 1);
+    // At cell bound i, N(φ) and M(φ) = sin φ U − cos φ W, the antiderivative
+    // of N(φ): a slice that faces the viewer at both bounds (so throughout,
+    // being shorter than π) has ∫ N·V dφ = V·(M(hi) − M(lo)).
+    let bound_frame = |i: usize| {
+        let (sin, cos) = half_cells[2 * i];
+        (cos * e.u + sin * e.w, sin * e.u - cos * e.w)
+    };
     let facing_width = |s: usize, v: DVec3| {
         let (lo, hi) = (s * CELLS, (s + 1) * CELLS);
-        let ((n0, m0), (n1, m1)) = (bound_frames[lo], bound_frames[hi]);
+        let ((n0, m0), (n1, m1)) = (bound_frame(lo), bound_frame(hi));
         if n0.dot(v) >= 0.0 && n1.dot(v) >= 0.0 {
             v.dot(m1 - m0).max(0.0)
         } else {
@@ -638,7 +638,7 @@ fn draw_edge(
         // Per needed slice: its centre point, view direction and K.
         for (s, light) in out.iter_mut().enumerate() {
             if need[s] {
-                let x = at(centre_normals[s], t);
+                let x = at(centre_normal(s), t);
                 let v = cam.view_direction(x);
                 light.frame = projection_factor(cam, x, t_dir, v).map(|k| (x, k));
             }
@@ -746,9 +746,6 @@ fn draw_edge(
         first: usize,
     }
     let mut step_list = Vec::with_capacity(steps);
-    let cell_normals: Vec<DVec3> = (0..slices * CELLS)
-        .map(|c| normal_at(half_cells[2 * c + 1]))
-        .collect();
     let mut seen = Vec::with_capacity(steps * slices * CELLS);
     for j in 0..steps {
         let t = ta + dt * (j as f64 + 0.5);
@@ -764,8 +761,8 @@ fn draw_edge(
             continue;
         }
         let first = seen.len();
-        seen.extend(cell_normals.iter().map(|&n| {
-            cam.project(at(n, t))
+        seen.extend((0..slices * CELLS).map(|c| {
+            cam.project(at(cell_normal(c), t))
                 .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
         }));
         step_list.push(Step {
@@ -899,7 +896,7 @@ fn draw_edge(
             let (xs, k) = match cached {
                 Some((x, k)) => (x, Some(k)),
                 None => {
-                    let x = at(centre_normals[s], t);
+                    let x = at(centre_normal(s), t);
                     (x, projection_factor(cam, x, t_dir, cam.view_direction(x)))
                 }
             };
@@ -920,7 +917,7 @@ fn draw_edge(
             // fraction of the chord by as much.
             let mut bound_line = |i: usize| {
                 *bound_ends[i].get_or_insert_with(|| {
-                    let n = bound_frames[i].0;
+                    let n = bound_frame(i).0;
                     cam.project(at(n, t_start))
                         .zip(cam.project(at(n, t_end)))
                         .map(|(a, b)| ([a.0, a.1], [b.0, b.1]))
