@@ -28,7 +28,7 @@
 //! over pixels by exact area ([`super::band::splat_band`]): a line piece
 //! of screen length ℓ inside a pixel adds S ℓ to it, integrated across the
 //! band. Against a brute-force integral over the fillet surface
-//! ([`super::brute`]) the per-pixel error is 0.25–0.55%.
+//! ([`super::brute`]) the per-pixel RMSE is 0.22–0.52%.
 //!
 //! Visibility comes from the face pass's sample buffers, not a depth bias:
 //! at the slice point's nearest sample, the fillet is hidden only when the
@@ -61,10 +61,10 @@ const SLICE_PX: f64 = 0.2;
 const SLICE_RAD: f64 = 0.2;
 /// Cells per slice, over which the splat spreads the slice's specular flux
 /// as the φ-integral finds it (each cell's share at its own first moment;
-/// at most [`super::band::MOST_CELLS`]). Against the brute force, two
-/// cells place a sharp highlight as well as four (sub-pixel box RMSE
-/// 0.56% and 0.55%), and one cell (the slice's own moment) does not
-/// (0.81%).
+/// at most [`super::band::MOST_CELLS`]). Against the brute force, with
+/// one band and visibility per slice, two cells placed a sharp highlight
+/// as well as four (sub-pixel box RMSE 0.56% and 0.55%) and one cell (the
+/// slice's own moment) did not (0.81%); as drawn now, 0.49%.
 const CELLS: usize = 2;
 /// The fillet's light is computed at nodes along the edge, and the splat
 /// steps between interpolate it linearly: nodes at most LIGHT_PX apart on
@@ -624,16 +624,16 @@ fn draw_edge(
         let nbt = lerp(e.shading[0][1], e.shading[1][1]).unwrap_or_else(|| normal(phi1));
         let sw = (nbt - nbt.dot(su) * su).try_normalize().unwrap_or(e.w);
         let theta_s = nbt.dot(sw).atan2(nbt.dot(su));
-        let (shade_bounds, jac) = if theta_s > 1e-9 {
-            (
-                cell_bounds
-                    .iter()
-                    .map(|b| (b - phi0) / (phi1 - phi0) * theta_s)
-                    .collect::<Vec<f64>>(),
-                (phi1 - phi0) / theta_s,
-            )
+        // (Flat faces take the geometric bounds as they are, no copy.)
+        let mapped: Vec<f64>;
+        let (shade_bounds, jac): (&[f64], f64) = if theta_s > 1e-9 {
+            mapped = cell_bounds
+                .iter()
+                .map(|b| (b - phi0) / (phi1 - phi0) * theta_s)
+                .collect();
+            (&mapped, (phi1 - phi0) / theta_s)
         } else {
-            (cell_bounds.clone(), 1.0)
+            (&cell_bounds, 1.0)
         };
         // Per needed slice: its centre point, view direction and K.
         for (s, light) in out.iter_mut().enumerate() {
