@@ -12,6 +12,7 @@
 //! - `range` is ignored, as the importer does.
 
 use glam::{DMat3, DMat4, DVec3, Mat4, Vec3};
+use rayon::prelude::*;
 use serde_json::Value;
 
 use crate::annotate::AnnotatedEdge;
@@ -607,16 +608,16 @@ pub fn build(
                 tri_material.push(material);
             }
         }
-        solids.add_instance(
-            &positions[first_vertex as usize..],
-            &triangles[first_triangle as usize..]
-                .iter()
-                .map(|t| t.map(|v| v - first_vertex))
-                .collect::<Vec<_>>(),
-            mirrored,
-        );
-        // The instance's annotated edges.
-        if let Some(s) = stored.and_then(|s| s.iter().find(|s| s.mesh == inst.mesh)) {
+        // The instance's solids (serial work: welding, joining pieces)
+        // while its annotated edges are placed in the world.
+        let instance_triangles: Vec<[u32; 3]> = triangles[first_triangle as usize..]
+            .iter()
+            .map(|t| t.map(|v| v - first_vertex))
+            .collect();
+        let place_edges = |edges: &mut Vec<WorldEdge>| {
+            let Some(s) = stored.and_then(|s| s.iter().find(|s| s.mesh == inst.mesh)) else {
+                return;
+            };
             let base = id_base[&inst.mesh];
             let wd = world.as_dmat4();
             let scale = mat3_of(&world).determinant().abs().cbrt();
@@ -633,7 +634,17 @@ pub fn build(
                     edges.push(we);
                 }
             }
-        }
+        };
+        rayon::join(
+            || {
+                solids.add_instance(
+                    &positions[first_vertex as usize..],
+                    &instance_triangles,
+                    mirrored,
+                )
+            },
+            || place_edges(&mut edges),
+        );
     }
     if triangles.is_empty() {
         return Err(Error::Empty {
@@ -667,7 +678,7 @@ pub fn build(
                 })
                 .collect();
     }
-    for e in &mut edges {
+    edges.par_iter_mut().for_each(|e| {
         let th = e.phi[1] - e.phi[0];
         let nb = th.cos() * e.u + th.sin() * e.w;
         for (k, p) in [e.p0, e.p1].into_iter().enumerate() {
@@ -676,7 +687,7 @@ pub fn build(
                 e.shading[k][side] = corner_normal(&positions, &normals, tri, p, face_normal);
             }
         }
-    }
+    });
     Ok(Scene {
         positions,
         normals,
