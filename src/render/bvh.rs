@@ -112,7 +112,8 @@ impl Bvh {
             boxes: &boxes,
             centroids: &centroids,
         };
-        let (root, below) = build_subtree(&input, &mut order, &mut scratch, 0, 0);
+        let all = Bounds::of(&input, &order);
+        let (root, below) = build_subtree(&input, &mut order, &mut scratch, 0, 0, all);
         // The binary tree in the order a depth-first build allocates it:
         // the root, then every split's pair of children followed by the
         // left child's descendants and the right child's.
@@ -120,7 +121,7 @@ impl Bvh {
         nodes.push(root.shifted(1));
         nodes.extend(below.iter().map(|node| node.shifted(1)));
         let corners = order
-            .iter()
+            .par_iter()
             .map(|&i| {
                 let [a, b, c] = tri(i as usize);
                 [a, b - a, c - a]
@@ -254,6 +255,42 @@ struct BuildInput<'a> {
     centroids: &'a [Vec3],
 }
 
+/// The box of some triangles and the box of their centroids.
+#[derive(Clone, Copy)]
+struct Bounds {
+    lo: Vec3,
+    hi: Vec3,
+    clo: Vec3,
+    chi: Vec3,
+}
+
+impl Bounds {
+    const EMPTY: Bounds = Bounds {
+        lo: Vec3::splat(f32::INFINITY),
+        hi: Vec3::splat(f32::NEG_INFINITY),
+        clo: Vec3::splat(f32::INFINITY),
+        chi: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    #[inline]
+    fn add(&mut self, input: &BuildInput, i: u32) {
+        let (blo, bhi) = input.boxes[i as usize];
+        let c = input.centroids[i as usize];
+        self.lo = self.lo.min(blo);
+        self.hi = self.hi.max(bhi);
+        self.clo = self.clo.min(c);
+        self.chi = self.chi.max(c);
+    }
+
+    fn of(input: &BuildInput, ids: &[u32]) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        for &i in ids {
+            b.add(input, i);
+        }
+        b
+    }
+}
+
 /// Subtrees of more triangles than this are built on two threads.
 const PARALLEL_BUILD: usize = 4096;
 
@@ -273,24 +310,19 @@ impl Node {
 /// `ids`: its root, with child indices relative to the start of the
 /// returned list, and the nodes below the root in depth-first allocation
 /// order (the children pair, the left child's descendants, the right
-/// child's). Top-down with the surface area heuristic; the two halves of a
-/// large split are built in parallel, which leaves the result the same.
+/// child's). `bounds` are those of `ids`, found by the parent as it
+/// partitioned them. Top-down with the surface area heuristic; the two
+/// halves of a large split are built in parallel, which leaves the result
+/// the same.
 fn build_subtree(
     input: &BuildInput,
     ids: &mut [u32],
     scratch: &mut [u32],
     start: usize,
     depth: usize,
+    bounds: Bounds,
 ) -> (Node, Vec<Node>) {
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    let (mut clo, mut chi) = (lo, hi);
-    for &i in ids.iter() {
-        let (blo, bhi) = input.boxes[i as usize];
-        lo = lo.min(blo);
-        hi = hi.max(bhi);
-        clo = clo.min(input.centroids[i as usize]);
-        chi = chi.max(input.centroids[i as usize]);
-    }
+    let Bounds { lo, hi, clo, chi } = bounds;
     let leaf = Node {
         lo,
         hi,
@@ -315,28 +347,33 @@ fn build_subtree(
         None
     };
     let centroids = input.centroids;
-    let mid = match sah {
-        Some(bin) => {
+    let (mid, left_bounds, right_bounds) = match sah {
+        Some(Split { bin, lefts }) => {
             // Partition by bin, keeping each side's order stable so the
-            // build is deterministic.
+            // build is deterministic (the bin as `sah_split` computed it,
+            // which also counted the left side).
             let scale = SAH_BINS as f32 / extent[axis];
             let left_of = |i: u32| {
                 let b = ((centroids[i as usize][axis] - clo[axis]) * scale) as usize;
                 b.min(SAH_BINS - 1) <= bin
             };
-            let lefts = ids.iter().filter(|&&i| left_of(i)).count();
+            // Each side's bounds as its triangles are placed, in the
+            // order the side keeps them.
             let (mut l, mut r) = (0, lefts);
+            let (mut left_bounds, mut right_bounds) = (Bounds::EMPTY, Bounds::EMPTY);
             for &i in ids.iter() {
                 if left_of(i) {
                     scratch[l] = i;
                     l += 1;
+                    left_bounds.add(input, i);
                 } else {
                     scratch[r] = i;
                     r += 1;
+                    right_bounds.add(input, i);
                 }
             }
             ids.copy_from_slice(&scratch[..ids.len()]);
-            lefts
+            (lefts, left_bounds, right_bounds)
         }
         None => {
             let mid = ids.len() / 2;
@@ -345,15 +382,25 @@ fn build_subtree(
                     .total_cmp(&centroids[b as usize][axis])
                     .then(a.cmp(&b))
             });
-            mid
+            let (left, right) = ids.split_at(mid);
+            (mid, Bounds::of(input, left), Bounds::of(input, right))
         }
     };
     let parallel = mid.min(ids.len() - mid) > PARALLEL_BUILD;
     let (left_ids, right_ids) = ids.split_at_mut(mid);
     let (left_scratch, right_scratch) = scratch.split_at_mut(mid);
-    let mut build_left = move || build_subtree(input, left_ids, left_scratch, start, depth + 1);
-    let mut build_right =
-        move || build_subtree(input, right_ids, right_scratch, start + mid, depth + 1);
+    let mut build_left =
+        move || build_subtree(input, left_ids, left_scratch, start, depth + 1, left_bounds);
+    let mut build_right = move || {
+        build_subtree(
+            input,
+            right_ids,
+            right_scratch,
+            start + mid,
+            depth + 1,
+            right_bounds,
+        )
+    };
     let ((left, below_left), (right, below_right)) = if parallel {
         rayon::join(build_left, build_right)
     } else {
@@ -465,10 +512,16 @@ fn half_area(lo: Vec3, hi: Vec3) -> f32 {
     d.x * d.y + d.y * d.z + d.z * d.x
 }
 
-/// The SAH's best split of `ids` along `axis`: the last bin of the left
-/// side, or None when every split costs more than a leaf (or puts every
-/// triangle on one side).
-fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32) -> Option<usize> {
+/// A split of a node's triangles: the last bin of the left side, and how
+/// many triangles fall there.
+struct Split {
+    bin: usize,
+    lefts: usize,
+}
+
+/// The SAH's best split of `ids` along `axis`, or None when every split
+/// costs more than a leaf (or puts every triangle on one side).
+fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32) -> Option<Split> {
     let scale = SAH_BINS as f32 / extent;
     let empty = (
         Vec3::splat(f32::INFINITY),
@@ -485,6 +538,7 @@ fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32)
     }
     // Sweeps from the left and the right: area × count of each side.
     let mut left_cost = [0.0f32; SAH_BINS];
+    let mut left_count = [0usize; SAH_BINS];
     let mut acc = empty;
     for b in 0..SAH_BINS {
         acc = (
@@ -492,6 +546,7 @@ fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32)
             acc.1.max(bins[b].1),
             acc.2 + bins[b].2,
         );
+        left_count[b] = acc.2;
         left_cost[b] = if acc.2 > 0 {
             half_area(acc.0, acc.1) * acc.2 as f32
         } else {
@@ -519,7 +574,10 @@ fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32)
     // box test (counted as one intersection) plus its sides'.
     let leaf = half_area(total.0, total.1) * total.2 as f32;
     match best {
-        Some((cost, b)) if cost + half_area(total.0, total.1) < leaf => Some(b),
+        Some((cost, b)) if cost + half_area(total.0, total.1) < leaf => Some(Split {
+            bin: b,
+            lefts: left_count[b],
+        }),
         _ => None,
     }
 }
