@@ -9,7 +9,9 @@
 //! minus a convex polygon bounded by k half-planes is at most k convex
 //! pieces (Sutherland–Hodgman against each half-plane's complement in turn),
 //! so every visible part is a short list of convex polygons with exact
-//! areas. Coordinates are local to the pixel, [0, 1]².
+//! areas (but for slivers under 1e-12 px wide, `SLIVER`, which round-off
+//! would otherwise cut where two triangles share an edge). Coordinates are
+//! local to the pixel, [0, 1]².
 
 /// The half-plane a·x + b·y + c ≥ 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,14 +82,6 @@ impl Polygon {
         p
     }
 
-    /// No corners, to be clipped into.
-    fn empty() -> Polygon {
-        Polygon {
-            len: 0,
-            corners: [[0.0; 2]; MAX_CORNERS],
-        }
-    }
-
     pub fn corners(&self) -> &[[f64; 2]] {
         &self.corners[..self.len]
     }
@@ -99,28 +93,82 @@ impl Polygon {
             return false;
         }
         out.len = 0;
-        let poly = self.corners();
-        let n = poly.len();
-        for i in 0..n {
-            let (p, q) = (poly[i], poly[(i + 1) % n]);
-            let (dp, dq) = (h.eval(p), h.eval(q));
-            if dp >= 0.0 {
-                out.corners[out.len] = p;
-                out.len += 1;
-            }
-            if (dp >= 0.0) != (dq >= 0.0) {
-                let t = dp / (dp - dq);
-                out.corners[out.len] = [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t];
-                out.len += 1;
-            }
-        }
+        clip_corners(self.corners(), h, |p| {
+            out.corners[out.len] = p;
+            out.len += 1;
+        });
         true
     }
 
     /// Whether the polygon has an area worth keeping.
     fn is_solid(&self) -> bool {
-        self.len >= 3 && area(self.corners()) > MIN_AREA
+        solid(self.corners())
     }
+}
+
+/// Sutherland–Hodgman: the corners of the part of convex `poly` in
+/// half-plane `h`, in order, each given to `put` (at most one more than
+/// `poly` has).
+#[inline]
+fn clip_corners(poly: &[[f64; 2]], h: HalfPlane, mut put: impl FnMut([f64; 2])) {
+    let n = poly.len();
+    for i in 0..n {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        let (dp, dq) = (h.eval(p), h.eval(q));
+        if dp >= 0.0 {
+            put(p);
+        }
+        if (dp >= 0.0) != (dq >= 0.0) {
+            let t = dp / (dp - dq);
+            put([p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t]);
+        }
+    }
+}
+
+/// Whether corners `poly` make a polygon with an area worth keeping.
+fn solid(poly: &[[f64; 2]]) -> bool {
+    poly.len() >= 3 && area(poly) > MIN_AREA
+}
+
+/// Convex polygons one after another: their corners in one vector, each
+/// polygon a range of it, so that keeping a piece copies only its corners
+/// (a [`Polygon`] is MAX_CORNERS corners long).
+#[derive(Default)]
+struct Pieces {
+    corners: Vec<[f64; 2]>,
+    ends: Vec<usize>,
+}
+
+impl Pieces {
+    fn clear(&mut self) {
+        self.corners.clear();
+        self.ends.clear();
+    }
+
+    fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    fn push(&mut self, poly: &[[f64; 2]]) {
+        self.corners.extend_from_slice(poly);
+        self.ends.push(self.corners.len());
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &[[f64; 2]]> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts
+            .zip(&self.ends)
+            .map(|(start, &end)| &self.corners[start..end])
+    }
+}
+
+/// A piece being clipped in [`subtract`], and the polygons it is clipped
+/// into: kept across calls so that no call allocates.
+#[derive(Default)]
+struct ClipScratch {
+    inside: Vec<[f64; 2]>,
+    next: Vec<[f64; 2]>,
+    outside: Vec<[f64; 2]>,
 }
 
 /// Signed area × 2 and first moments × 6 (the shoelace sums).
@@ -146,6 +194,13 @@ pub fn area(poly: &[[f64; 2]]) -> f64 {
 /// tolerance, and they keep round-off slivers from multiplying.
 const MIN_AREA: f64 = 1e-12;
 
+/// How far (in pixels) a piece may reach across a half-plane's line and
+/// still count as wholly on one side of it in [`subtract`]: what it then
+/// keeps or drops wrongly is a sliver of at most this width across the
+/// pixel, about MIN_AREA. Corners on a line shared by two triangles (the
+/// same edge, walked both ways) lie within about 1e-15 px of it.
+const SLIVER: f64 = 1e-12;
+
 /// Most triangles, and most pieces, a pixel is solved for exactly; beyond
 /// that the caller samples it instead.
 pub const MAX_TRIANGLES: usize = 16;
@@ -170,8 +225,9 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
     }
     let mut scratch = Polygon::unit_square();
     let mut out = Vec::new();
-    let mut pieces: Vec<Polygon> = Vec::new();
-    let mut kept: Vec<Polygon> = Vec::new();
+    let mut pieces = Pieces::default();
+    let mut kept = Pieces::default();
+    let mut clip = ClipScratch::default();
     for (i, t) in tris.iter().enumerate() {
         let mut poly = Polygon::unit_square();
         for &h in &t.edges {
@@ -184,7 +240,7 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
             continue;
         }
         pieces.clear();
-        pieces.push(poly);
+        pieces.push(poly.corners());
         for (j, u) in tris.iter().enumerate() {
             if j == i || u.id == t.id {
                 continue;
@@ -203,11 +259,11 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
             }
             let planes = [u.edges[0], u.edges[1], u.edges[2], d];
             let region = if coplanar { &planes[..3] } else { &planes[..] };
-            if !subtract(&pieces, region, &mut kept) {
+            if !subtract(&pieces, region, &mut kept, &mut clip) {
                 return None;
             }
             std::mem::swap(&mut pieces, &mut kept);
-            if pieces.is_empty() {
+            if pieces.len() == 0 {
                 break;
             }
             if pieces.len() > MAX_PIECES {
@@ -215,8 +271,8 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
             }
         }
         let (mut a2, mut mx, mut my) = (0.0, 0.0, 0.0);
-        for p in &pieces {
-            let (pa, px, py) = moments(p.corners());
+        for p in pieces.iter() {
+            let (pa, px, py) = moments(p);
             // Clipping keeps every piece's orientation: all are counter-
             // clockwise like the square, so the sums add.
             a2 += pa;
@@ -236,52 +292,75 @@ pub fn visible_parts(tris: &[CoverTri]) -> Option<Vec<Visible>> {
 }
 
 /// Each of `pieces` minus the convex region where every half-plane of
-/// `region` holds, into `out`; false when a piece outgrows [`Polygon`].
-fn subtract(pieces: &[Polygon], region: &[HalfPlane], out: &mut Vec<Polygon>) -> bool {
+/// `region` (at most four) holds, into `out`; false when a piece outgrows
+/// MAX_CORNERS.
+fn subtract(
+    pieces: &Pieces,
+    region: &[HalfPlane],
+    out: &mut Pieces,
+    scratch: &mut ClipScratch,
+) -> bool {
     out.clear();
-    // Scratch polygons, made only for a piece that must be clipped.
-    let mut scratch: Option<(Polygon, Polygon)> = None;
-    for piece in pieces {
+    // Within SLIVER of a line counts as on its side: a piece beside a
+    // shared edge touches the neighbour's half-plane only through the
+    // round-off of its corners.
+    // (A region is a triangle's three edges and at most one depth plane.)
+    let mut slivers = [0.0; 4];
+    for (i, h) in region.iter().enumerate() {
+        slivers[i] = SLIVER * (h.a * h.a + h.b * h.b).sqrt();
+    }
+    for piece in pieces.iter() {
         // Wholly outside one half-plane: outside the region, kept whole.
         // Wholly inside every one: hidden. (Either way the clipping below
         // would give the same area, in more pieces.)
         let side = |h: &HalfPlane| {
-            let mut d = piece.corners().iter().map(|&p| h.eval(p));
+            // Plain comparisons (the values are finite; `f64::min` also
+            // orders NaN, which costs more), and the sign of a zero
+            // changes no test below.
+            let mut d = piece.iter().map(|&p| h.eval(p));
             let first = d.next().unwrap_or(0.0);
-            d.fold((first, first), |(lo, hi), v| (lo.min(v), hi.max(v)))
+            d.fold((first, first), |(lo, hi), v| {
+                (if v < lo { v } else { lo }, if v > hi { v } else { hi })
+            })
         };
         let mut all_inside = true;
         let mut outside_one = false;
-        for h in region {
+        for (h, &sliver) in region.iter().zip(&slivers) {
             let (lo, hi) = side(h);
-            if hi < 0.0 {
+            if hi < sliver {
                 outside_one = true;
                 break;
             }
-            all_inside &= lo >= 0.0;
+            all_inside &= lo >= -sliver;
         }
         if outside_one {
-            out.push(*piece);
+            out.push(piece);
             continue;
         }
         if all_inside {
             continue;
         }
-        let (outside, next) = scratch.get_or_insert_with(|| (Polygon::empty(), Polygon::empty()));
-        let mut inside = *piece;
+        let ClipScratch {
+            inside,
+            next,
+            outside,
+        } = scratch;
+        inside.clear();
+        inside.extend_from_slice(piece);
         for &h in region {
+            if inside.len() >= MAX_CORNERS {
+                return false;
+            }
             // The part outside h is outside the region: keep it.
-            if !inside.clip_into(h.complement(), outside) {
-                return false;
+            outside.clear();
+            clip_corners(inside, h.complement(), |p| outside.push(p));
+            if solid(outside) {
+                out.push(outside);
             }
-            if outside.is_solid() {
-                out.push(*outside);
-            }
-            if !inside.clip_into(h, next) {
-                return false;
-            }
-            std::mem::swap(&mut inside, next);
-            if !inside.is_solid() {
+            next.clear();
+            clip_corners(inside, h, |p| next.push(p));
+            std::mem::swap(inside, next);
+            if !solid(inside) {
                 break;
             }
         }
