@@ -372,6 +372,7 @@ fn build_subtree(
                     right_bounds.add(input, i);
                 }
             }
+            debug_assert_eq!(l, lefts, "the bins' count is the partition's");
             ids.copy_from_slice(&scratch[..ids.len()]);
             (lefts, left_bounds, right_bounds)
         }

@@ -312,7 +312,8 @@ fn subtract(
     for piece in pieces.iter() {
         // Wholly outside one half-plane: outside the region, kept whole.
         // Wholly inside every one: hidden. (Either way the clipping below
-        // would give the same area, in more pieces.)
+        // would give the same area, to within the slivers, in more
+        // pieces.)
         let side = |h: &HalfPlane| {
             // Plain comparisons (the values are finite; `f64::min` also
             // orders NaN, which costs more), and the sign of a zero
