@@ -706,8 +706,7 @@ fn draw_edge(
                     material,
                     &cosines,
                 );
-                for (cell, q) in (c..c_end).zip(&q) {
-                    let s = cell / CELLS;
+                for (s, slice_q) in (g..g_end).zip(q.chunks(CELLS)) {
                     let Some((x, k)) = out[s].frame else {
                         continue;
                     };
@@ -717,18 +716,20 @@ fn draw_edge(
                     };
                     let irr = inc_s.irradiance;
                     let grey_irr = (irr[0] + irr[1] + irr[2]) / 3.0;
-                    for c in 0..3 {
-                        out[s].specular[c] += jac * k * irr[c] * q.specular[c];
-                        out[s].diffuse[c] += jac * k * irr[c] * q.diffuse[c];
-                    }
-                    // Where in the slice the specular flux sits: its grey
-                    // flux per cell, and its moment in the cell.
-                    let grey_q = q.specular[0] + q.specular[1] + q.specular[2];
-                    let (lo, hi) = (shade_bounds[cell], shade_bounds[cell + 1]);
                     let weight = jac * k * grey_irr;
-                    out[s].cells[cell % CELLS] += weight * grey_q;
-                    out[s].cell_moments[cell % CELLS] +=
-                        weight * (q.moment - lo * grey_q) / (hi - lo);
+                    for (j, q) in slice_q.iter().enumerate() {
+                        for c in 0..3 {
+                            out[s].specular[c] += jac * k * irr[c] * q.specular[c];
+                            out[s].diffuse[c] += jac * k * irr[c] * q.diffuse[c];
+                        }
+                        // Where in the slice the specular flux sits: its
+                        // grey flux per cell, and its moment in the cell.
+                        let cell = s * CELLS + j;
+                        let grey_q = q.specular[0] + q.specular[1] + q.specular[2];
+                        let (lo, hi) = (shade_bounds[cell], shade_bounds[cell + 1]);
+                        out[s].cells[j] += weight * grey_q;
+                        out[s].cell_moments[j] += weight * (q.moment - lo * grey_q) / (hi - lo);
+                    }
                 }
             }
         }
