@@ -1,6 +1,8 @@
-//! Time the two builds a render does before its passes over one file's
-//! scene, the world-space scene (`render::scene::build`) and the
-//! shadow-ray BVH, five times each, and print each and the medians:
+//! Time the builds a render does around its passes over one file's
+//! scene, the world-space scene (`render::scene::build`), the
+//! shadow-ray BVH and the edge pass's trims and corner patches
+//! (`edge_pass::splat::trims_and_corners`), five times each, and print
+//! each and the medians:
 //!   cargo run --release --example bvh_build -- SCENE.glb
 use std::time::Instant;
 
@@ -39,6 +41,13 @@ fn main() {
         scene.edges.len()
     );
     println!("scene build: {scene_seconds:.3?}, median {scene_median:.3} s");
+    let (trim_seconds, trim_median) = five(|| {
+        std::hint::black_box(edgeflux::edge_pass::splat::trims_and_corners(
+            &scene.edges,
+            scene.extent,
+        ));
+    });
     println!("BVH build: {seconds:.3?}");
     println!("median {median:.3} s");
+    println!("trims and corners: {trim_seconds:.3?}, median {trim_median:.3} s");
 }

@@ -35,6 +35,7 @@
 //! the vertex: its coverage goes to the cut layer, as the strips' does.
 
 use glam::{DMat3, DVec3};
+use rayon::prelude::*;
 
 use std::cell::Cell;
 
@@ -90,26 +91,19 @@ impl Corner {
 
 /// The corner patches of `edges` (with their ends by vertex,
 /// [`super::splat::ends_by_vertex`]), in vertex order.
-pub fn find_corners(edges: &[WorldEdge], (ends, run_of): &EndsByVertex) -> Vec<Corner> {
-    let mut out = Vec::new();
-    let mut start = 0;
-    while start < ends.len() {
-        // The run of the vertex whose ends begin here.
-        let (_, i, end) = ends[start];
-        let (lo, hi) = run_of[2 * i as usize + end as usize];
-        let run = &ends[lo as usize..hi as usize];
-        if run.len() == 3 {
-            let at: Vec<(usize, usize)> = run
+pub fn find_corners(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<Corner> {
+    by_vertex
+        .runs
+        .par_iter()
+        .filter(|&&(lo, hi)| hi - lo == 3)
+        .filter_map(|&(lo, hi)| {
+            let at: Vec<(usize, usize)> = by_vertex.ends[lo as usize..hi as usize]
                 .iter()
-                .map(|&(_, i, end)| (i as usize, end as usize))
+                .map(|&id| (id as usize / 2, id as usize % 2))
                 .collect();
-            if let Some(c) = corner_at(edges, &at) {
-                out.push(c);
-            }
-        }
-        start = (hi as usize).max(start + 1);
-    }
-    out
+            corner_at(edges, &at)
+        })
+        .collect()
 }
 
 /// The patch where the three edge ends `at` (edge, end) meet, if they

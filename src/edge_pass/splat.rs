@@ -179,41 +179,100 @@ pub(super) struct Splat {
     cut: f32,
 }
 
-/// Every edge end under its vertex (vertex key, edge, end 0 or 1), and
-/// for each end (index 2 × edge + end) the range of its vertex's run.
-pub type EndsByVertex = (Vec<((i64, i64, i64), u32, u8)>, Vec<(u32, u32)>);
+/// Every edge end (its id 2 × edge + end, end 0 at P0 and 1 at P1)
+/// under its vertex: the ends sorted so that the ends at one vertex are
+/// one run, and those runs.
+pub struct EndsByVertex {
+    /// End ids, by vertex, then by id.
+    pub ends: Vec<u32>,
+    /// Per end id, the range of its vertex's run in `ends`.
+    pub run_of: Vec<(u32, u32)>,
+    /// Every vertex's run, in order.
+    pub runs: Vec<(u32, u32)>,
+}
 
-/// The edge ends sorted so that the ends at one vertex are one run.
-/// Vertices are keyed on a grid of 1e-6 of the scene's size (sort, not a
-/// hash map: 1.2M ends at 1M triangles).
+/// The edge ends gathered by vertex. Vertices are keyed on a grid of 1e-6
+/// of the scene's size (sort, not a hash map: 1.2M ends at 1M triangles).
+/// The grid keys, less their least value on each axis, are packed with the
+/// end id into one 128-bit integer when they fit (a scene's vertices span
+/// about 1e6 steps of the grid, 20 bits an axis), so the sort compares
+/// single integers; the order is the same as sorting (x, y, z, id).
 pub fn ends_by_vertex(edges: &[WorldEdge], extent: f64) -> EndsByVertex {
+    let s = 1e6 / extent;
     let q = |p: DVec3| {
-        let s = 1e6 / extent;
-        (
+        [
             (p.x * s).round() as i64,
             (p.y * s).round() as i64,
             (p.z * s).round() as i64,
-        )
+        ]
     };
-    let mut ends: Vec<((i64, i64, i64), u32, u8)> = edges
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(i, e)| [(q(e.p0), i as u32, 0u8), (q(e.p1), i as u32, 1u8)])
-        .collect();
-    ends.par_sort_unstable();
-    let mut run_of = vec![(0u32, 0u32); 2 * edges.len()];
+    let end_point = |id: usize| {
+        let e = &edges[id / 2];
+        if id % 2 == 0 {
+            e.p0
+        } else {
+            e.p1
+        }
+    };
+    let count = 2 * edges.len();
+    let (lo, hi) = (0..count)
+        .into_par_iter()
+        .map(|id| {
+            let k = q(end_point(id));
+            (k, k)
+        })
+        .reduce(
+            || ([i64::MAX; 3], [i64::MIN; 3]),
+            |(alo, ahi), (blo, bhi)| {
+                (
+                    std::array::from_fn(|a| alo[a].min(blo[a])),
+                    std::array::from_fn(|a| ahi[a].max(bhi[a])),
+                )
+            },
+        );
+    let bits: [u32; 3] = std::array::from_fn(|a| {
+        128 - ((hi[a] as i128 - lo[a] as i128).max(0) as u128).leading_zeros()
+    });
+    let ends: Vec<u32>;
+    let same_vertex: Box<dyn Fn(usize, usize) -> bool + Sync>;
+    if bits.iter().sum::<u32>() <= 96 {
+        let pack = |id: usize| {
+            let k = q(end_point(id));
+            let offset = |a: usize| (k[a] as i128 - lo[a] as i128) as u128;
+            let key = (offset(0) << (bits[1] + bits[2])) | (offset(1) << bits[2]) | offset(2);
+            (key << 32) | id as u128
+        };
+        let mut packed: Vec<u128> = (0..count).into_par_iter().map(pack).collect();
+        packed.par_sort_unstable();
+        ends = packed.par_iter().map(|&v| v as u32).collect();
+        same_vertex = Box::new(move |i, j| packed[i] >> 32 == packed[j] >> 32);
+    } else {
+        // Keys too far apart to pack (an extent far smaller than the
+        // geometry): sort them whole.
+        let mut keyed: Vec<([i64; 3], u32)> = (0..count)
+            .into_par_iter()
+            .map(|id| (q(end_point(id)), id as u32))
+            .collect();
+        keyed.par_sort_unstable();
+        ends = keyed.par_iter().map(|&(_, id)| id).collect();
+        same_vertex = Box::new(move |i, j| keyed[i].0 == keyed[j].0);
+    }
+    let mut runs = Vec::new();
+    let mut run_of = vec![(0u32, 0u32); count];
     let mut start = 0;
     while start < ends.len() {
         let mut stop = start + 1;
-        while stop < ends.len() && ends[stop].0 == ends[start].0 {
+        while stop < ends.len() && same_vertex(start, stop) {
             stop += 1;
         }
-        for &(_, i, end) in &ends[start..stop] {
-            run_of[2 * i as usize + end as usize] = (start as u32, stop as u32);
+        let run = (start as u32, stop as u32);
+        runs.push(run);
+        for &id in &ends[start..stop] {
+            run_of[id as usize] = run;
         }
         start = stop;
     }
-    (ends, run_of)
+    EndsByVertex { ends, run_of, runs }
 }
 
 /// How far each edge's fillet is cut back from [P0, P1] (world units),
@@ -224,7 +283,8 @@ pub fn trims(edges: &[WorldEdge], extent: f64) -> Vec<[f64; 2]> {
 }
 
 /// [`trims`], from the edge ends already gathered by vertex.
-fn trims_at(edges: &[WorldEdge], (ends, run_of): &EndsByVertex) -> Vec<[f64; 2]> {
+fn trims_at(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<[f64; 2]> {
+    let EndsByVertex { ends, run_of, .. } = by_vertex;
     edges
         .par_iter()
         .enumerate()
@@ -234,8 +294,8 @@ fn trims_at(edges: &[WorldEdge], (ends, run_of): &EndsByVertex) -> Vec<[f64; 2]>
             for (end, (p, other_end)) in [(e.p0, e.p1), (e.p1, e.p0)].into_iter().enumerate() {
                 let dir = (other_end - p) / len.max(1e-300);
                 let (lo, hi) = run_of[2 * i + end];
-                for &(_, j, jend) in &ends[lo as usize..hi as usize] {
-                    let j = j as usize;
+                for &id in &ends[lo as usize..hi as usize] {
+                    let (j, jend) = (id as usize / 2, id % 2);
                     if j == i {
                         continue;
                     }
