@@ -1033,28 +1033,45 @@ fn draw_edge(
             let width_px = (n_s[0] * jd[0] + n_s[1] * jd[1]).abs() * strip;
             let parts = ((width_px / SLICE_PX).ceil() as usize).clamp(1, 256);
             // Part k is the band between `along` = strip k / parts and
-            // strip (k + 1) / parts, judged visible at its centre.
-            let line = |along: f64| {
+            // strip (k + 1) / parts, judged visible at its centre. A run
+            // of seen parts is drawn as one band, its coverage even over
+            // the run's own region on screen (the projected strip is a
+            // quadrilateral, which the band between its bound lines
+            // sweeps). Drawn part by part, each part took an equal share,
+            // though in perspective the parts' widths on screen differ
+            // (by about 1% across the hex prism's grazing faces, whose
+            // composite's RMSE against Cycles drops from 0.154 to 0.137).
+            let line = |k: usize| {
+                let along = strip * k as f64 / parts as f64;
                 let at = |tt: f64| e.p0 + axis * tt + into * along;
                 cam.project(at(t_start))
                     .zip(cam.project(at(t_end)))
                     .map(|(a, b)| ([a.0, a.1], [b.0, b.1]))
             };
             let cut = width_px / parts as f64;
-            let mut lo = line(0.0);
-            for k in 0..parts {
-                let hi = line(strip * (k + 1) as f64 / parts as f64);
+            let seen = |k: usize| {
                 let centre = e.p0 + axis * t + into * (strip * (k as f64 + 0.5) / parts as f64);
-                let seen = cam
-                    .project(centre)
-                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth));
-                if let (true, Some(a), Some(b)) = (seen, lo, hi) {
-                    let even = [Density::even(); 2];
-                    splat_band(a, b, &even, frame, &mut band, |pixel, [even, _]| {
-                        out.add(pixel, [0.0; 3], [0.0; 3], 0.0, cut * even)
-                    });
+                cam.project(centre)
+                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
+            };
+            // Each run of seen parts [first, k): drawn when it ends.
+            let mut run_from = None;
+            for k in 0..=parts {
+                let part_seen = k < parts && seen(k);
+                match (run_from, part_seen) {
+                    (None, true) => run_from = Some(k),
+                    (Some(first), false) => {
+                        run_from = None;
+                        if let (Some(a), Some(b)) = (line(first), line(k)) {
+                            let run_cut = cut * (k - first) as f64;
+                            let even = [Density::even(); 2];
+                            splat_band(a, b, &even, frame, &mut band, |pixel, [even, _]| {
+                                out.add(pixel, [0.0; 3], [0.0; 3], 0.0, run_cut * even)
+                            });
+                        }
+                    }
+                    _ => {}
                 }
-                lo = hi;
             }
         }
     }
