@@ -77,6 +77,13 @@ pub fn peak_cuts(a: f64, b: f64, peak: f64, width: f64) -> Vec<f64> {
     // Room for the usual count of cuts (the peak's steps, then the steps
     // from the ends that the caller adds).
     let mut cuts = Vec::with_capacity(32);
+    peak_cuts_into(&mut cuts, a, b, peak, width);
+    cuts
+}
+
+/// [`peak_cuts`] into `cuts` (cleared first).
+pub fn peak_cuts_into(cuts: &mut Vec<f64>, a: f64, b: f64, peak: f64, width: f64) {
+    cuts.clear();
     cuts.extend([a, b]);
     let mut step = 0.0;
     for k in 0..40 {
@@ -90,7 +97,6 @@ pub fn peak_cuts(a: f64, b: f64, peak: f64, width: f64) -> Vec<f64> {
             break;
         }
     }
-    cuts
 }
 
 fn nodes() -> &'static [(f64, f64)] {

@@ -266,10 +266,41 @@ pub fn slice_responses_along(
     material: &Prepared,
     cosines: &impl Fn(f64, (f64, f64)) -> Cosines,
 ) -> Vec<SliceResponse> {
+    let mut out = Vec::new();
+    slice_responses_into(
+        u,
+        w,
+        bounds,
+        l,
+        v,
+        material,
+        cosines,
+        &mut Vec::new(),
+        &mut out,
+    );
+    out
+}
+
+/// [`slice_responses_along`] into `out` (one response per slice), with
+/// `cuts` the quadrature's breakpoints' buffer: both are cleared first,
+/// and reused from call to call they spare the allocations.
+#[allow(clippy::too_many_arguments)]
+pub fn slice_responses_into(
+    u: DVec3,
+    w: DVec3,
+    bounds: &[f64],
+    l: DVec3,
+    v: DVec3,
+    material: &Prepared,
+    cosines: &impl Fn(f64, (f64, f64)) -> Cosines,
+    cuts: &mut Vec<f64>,
+    out: &mut Vec<SliceResponse>,
+) {
     let model = material.model();
-    let mut out = vec![SliceResponse::default(); bounds.len().saturating_sub(1)];
+    out.clear();
+    out.resize(bounds.len().saturating_sub(1), SliceResponse::default());
     let (Some(&first), Some(&last)) = (bounds.first(), bounds.last()) else {
-        return out;
+        return;
     };
     let sweep = Sweep {
         u,
@@ -277,7 +308,7 @@ pub fn slice_responses_along(
         phi: [first, last],
     };
     let Some((a, b)) = visible_range(&sweep, l, v) else {
-        return out;
+        return;
     };
     let h = (l + v).normalize();
     let (phi_h, len_h) = across(u, w, h);
@@ -289,7 +320,7 @@ pub fn slice_responses_along(
         Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
     } / len_h.max(1e-9);
     // Breakpoints over [a, b]: the peak and geometric steps out from it.
-    let mut cuts = super::integral::peak_cuts(a, b, peak, width);
+    super::integral::peak_cuts_into(cuts, a, b, peak, width);
     // Where N·L and N·V reach 0, at the ends of the half circles about L
     // and V across the sweep: Smith's G1 = 2 N·X / (N·X + √(α² + (1 − α²)
     // (N·X)²)) has branch points at N·X = ±iβ, β = α/√(1 − α²), that is
@@ -447,7 +478,6 @@ pub fn slice_responses_along(
             out[i].moment += lobe * (spec[0] + spec[1] + spec[2]) * peak.clamp(lo, hi);
         }
     }
-    out
 }
 
 /// The Fresnel-weighted specular weight per channel of the cos^k model.

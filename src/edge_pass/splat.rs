@@ -49,7 +49,7 @@ use super::band::{splat_band, within_one_pixel, BandScratch, Density};
 use super::response::facing_measure;
 use crate::render::bvh::Bvh;
 use crate::render::face::FaceBuffers;
-use crate::render::scene::{Scene, WorldEdge};
+use crate::render::scene::{Light, Scene, WorldEdge};
 use crate::shade::principled::Prepared;
 
 /// Widest slice on screen, in pixels, and in φ, in radians. A slice is
@@ -509,14 +509,65 @@ pub(super) fn face_b_normal(e: &WorldEdge) -> DVec3 {
 }
 
 /// Draw one edge: its splats, in a deterministic order.
-fn draw_edge(
-    scene: &Scene,
+/// One splat step of an edge: where along it, its view, its middle in
+/// camera space, the line's screen normal, and where its cells' visibility
+/// begins in [`DrawScratch::seen`].
+struct Step {
+    t: f64,
+    view: DVec3,
+    c_mid: DVec3,
+    n_s: [f64; 2],
+    first: usize,
+}
+
+/// The buffers [`draw_edge`] fills for each edge, kept by a worker from
+/// edge to edge (each is cleared or overwritten before use), so that an
+/// edge allocates only the splats it returns.
+#[derive(Default)]
+pub(super) struct DrawScratch<'a> {
+    cell_bounds: Vec<f64>,
+    half_cells: Vec<(f64, f64)>,
+    /// The cell bounds mapped onto the shading sweep.
+    mapped: Vec<f64>,
+    steps: Vec<Step>,
+    seen: Vec<bool>,
+    need: Vec<bool>,
+    /// Per node, its slices' light (`slices` each), and whether it was
+    /// computed.
+    node_light: Vec<SliceLight>,
+    node_lit: Vec<bool>,
+    bound_ends: Vec<Option<Option<super::band::Line>>>,
+    band: BandScratch,
+    cuts: Vec<f64>,
+    responses: Vec<super::response::SliceResponse>,
+    /// The lights that reach the fillet at a node.
+    lit: Vec<&'a Light>,
+}
+
+fn draw_edge<'a>(
+    scene: &'a Scene,
     bvh: &Bvh,
     faces: &FaceBuffers,
     prepared: &[Prepared],
     e: &WorldEdge,
     trim: [f64; 2],
+    scratch: &mut DrawScratch<'a>,
 ) -> Vec<Splat> {
+    let DrawScratch {
+        cell_bounds,
+        half_cells,
+        mapped,
+        steps: step_list,
+        seen,
+        need,
+        node_light,
+        node_lit,
+        bound_ends,
+        band,
+        cuts,
+        responses,
+        lit,
+    } = scratch;
     let cam = &scene.camera;
     // Whether the fillet point at screen (sx, sy) and camera depth `depth`
     // is visible in the face pass's buffers (its own faces found once).
@@ -592,16 +643,20 @@ fn draw_edge(
         .clamp(1, 256);
     // The slices' cells, for where the flux sits in each: slice s's bounds
     // are cell bounds s × CELLS and (s + 1) × CELLS.
-    let cell_bounds: Vec<f64> = (0..=slices * CELLS)
-        .map(|i| phi0 + (phi1 - phi0) * i as f64 / (slices * CELLS) as f64)
-        .collect();
+    cell_bounds.clear();
+    cell_bounds.extend(
+        (0..=slices * CELLS).map(|i| phi0 + (phi1 - phi0) * i as f64 / (slices * CELLS) as f64),
+    );
+    let cell_bounds = &*cell_bounds;
     // The sines and cosines of φ at every half cell, shared by every step:
     // cell bound i at 2i, cell centre c at 2c + 1, slice centre s at
     // (2s + 1) × CELLS.
-    let half_cells: Vec<(f64, f64)> =
+    half_cells.clear();
+    half_cells.extend(
         super::trig::sin_cos_steps(phi0, 0.5 * (phi1 - phi0) / (slices * CELLS) as f64)
-            .take(2 * slices * CELLS + 1)
-            .collect();
+            .take(2 * slices * CELLS + 1),
+    );
+    let half_cells = &*half_cells;
     let normal_at = |j: usize| {
         let (sin, cos) = half_cells[j];
         cos * e.u + sin * e.w
@@ -627,10 +682,6 @@ fn draw_edge(
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
     let eps = 1e-6 * scene.extent;
-    // The band splat's buffers, allocated at the first band that crosses
-    // a pixel line, so that edges whose bands all lie inside one pixel
-    // allocate none.
-    let mut band = BandScratch::default();
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
     // (without the factor r), and where in the slice the specular flux
@@ -645,11 +696,11 @@ fn draw_edge(
         w: e.w,
         phi: [phi0, phi1],
     };
-    let lighting_at = |t: f64, need: &[bool]| -> Vec<SliceLight> {
-        let mut out = vec![SliceLight::default(); slices];
+    let mut lighting_at = |t: f64, need: &[bool], out: &mut [SliceLight]| {
+        out.fill(SliceLight::default());
         let mid = point(phi0 + half, t);
         let view = cam.view_direction(mid);
-        let mut lit = Vec::with_capacity(scene.lights.len());
+        lit.clear();
         for light in &scene.lights {
             let Some(inc) = light.incident(mid) else {
                 continue;
@@ -674,7 +725,7 @@ fn draw_edge(
             }
         }
         if lit.is_empty() {
-            return out;
+            return;
         }
         // The shading sweep at t: from the faces' shading normals there
         // (they vary along the edge beside a smooth-shaded face), mapped
@@ -685,15 +736,16 @@ fn draw_edge(
         let sw = (nbt - nbt.dot(su) * su).try_normalize().unwrap_or(e.w);
         let theta_s = nbt.dot(sw).atan2(nbt.dot(su));
         // (Flat faces take the geometric bounds as they are, no copy.)
-        let mapped: Vec<f64>;
         let (shade_bounds, jac): (&[f64], f64) = if theta_s > 1e-9 {
-            mapped = cell_bounds
-                .iter()
-                .map(|b| (b - phi0) / (phi1 - phi0) * theta_s)
-                .collect();
-            (&mapped, (phi1 - phi0) / theta_s)
+            mapped.clear();
+            mapped.extend(
+                cell_bounds
+                    .iter()
+                    .map(|b| (b - phi0) / (phi1 - phi0) * theta_s),
+            );
+            (&*mapped, (phi1 - phi0) / theta_s)
         } else {
-            (&cell_bounds, 1.0)
+            (cell_bounds, 1.0)
         };
         // Per needed slice: its centre point, view direction and K.
         for (s, light) in out.iter_mut().enumerate() {
@@ -719,7 +771,7 @@ fn draw_edge(
             material.model(),
             crate::shade::principled::Model::Blinn { .. }
         );
-        for light in &lit {
+        for light in lit.iter() {
             // The cos^k lobe's closed form holds the directions fixed: one
             // slice at a time, at the slice's centre. The Principled
             // integrand takes them at every quadrature node.
@@ -757,7 +809,7 @@ fn draw_edge(
                     };
                     fillet.at(shading, geometric)
                 };
-                let q = super::response::slice_responses_along(
+                super::response::slice_responses_into(
                     su,
                     sw,
                     &shade_bounds[c..=c_end],
@@ -765,8 +817,10 @@ fn draw_edge(
                     vg,
                     material,
                     &cosines,
+                    cuts,
+                    responses,
                 );
-                for (s, slice_q) in (g..g_end).zip(q.chunks(CELLS)) {
+                for (s, slice_q) in (g..g_end).zip(responses.chunks(CELLS)) {
                     let Some((x, k)) = out[s].frame else {
                         continue;
                     };
@@ -793,21 +847,13 @@ fn draw_edge(
                 }
             }
         }
-        out
     };
 
     // Pass 1: per splat step, the screen frame and which cells are seen
     // (at each cell's centre): `seen[first..first + slices × CELLS]`, slice
     // s's cells from first + s × CELLS.
-    struct Step {
-        t: f64,
-        view: DVec3,
-        c_mid: DVec3,
-        n_s: [f64; 2],
-        first: usize,
-    }
-    let mut step_list = Vec::with_capacity(steps);
-    let mut seen = Vec::with_capacity(steps * slices * CELLS);
+    step_list.clear();
+    seen.clear();
     for j in 0..steps {
         let t = ta + dt * (j as f64 + 0.5);
         let mid = point(phi0 + half, t);
@@ -886,13 +932,15 @@ fn draw_edge(
         (k0, k1, x - k0 as f64)
     };
     // Node k needs `need[k * slices..(k + 1) * slices]`.
-    let mut need = vec![false; nodes * slices];
+    need.clear();
+    need.resize(nodes * slices, false);
+    let seen = &*seen;
     let slice_seen = |st: &Step, s: usize| {
         seen[st.first + s * CELLS..st.first + (s + 1) * CELLS]
             .iter()
             .any(|&c| c)
     };
-    for st in &step_list {
+    for st in step_list.iter() {
         let (k0, k1, _) = bracket(st.t);
         for s in 0..slices {
             if slice_seen(st, s) {
@@ -901,26 +949,33 @@ fn draw_edge(
             }
         }
     }
-    let node_light: Vec<Option<Vec<SliceLight>>> = need
+    node_light.clear();
+    node_light.resize(nodes * slices, SliceLight::default());
+    node_lit.clear();
+    for (k, (need, light)) in need
         .chunks(slices)
+        .zip(node_light.chunks_mut(slices))
         .enumerate()
-        .map(|(k, need)| {
-            need.iter()
-                .any(|&n| n)
-                .then(|| lighting_at(node_t(k), need))
-        })
-        .collect();
+    {
+        let needed = need.iter().any(|&n| n);
+        if needed {
+            lighting_at(node_t(k), need, light);
+        }
+        node_lit.push(needed);
+    }
+    let node_light = |k: usize| node_lit[k].then(|| &node_light[k * slices..(k + 1) * slices]);
 
     // Pass 3: splat every step. Each step projects the cell bounds it
     // needs once (`bound_ends`, cleared per step).
-    let mut bound_ends: Vec<Option<Option<_>>> = vec![None; slices * CELLS + 1];
+    bound_ends.clear();
+    bound_ends.resize(slices * CELLS + 1, None);
     let frame = (cam.width, cam.height);
-    for st in &step_list {
+    for st in step_list.iter() {
         let (t, view, c_mid, n_s) = (st.t, st.view, st.c_mid, st.n_s);
         out.begin_step();
         bound_ends.fill(None);
         let (k0, k1, f) = bracket(t);
-        let lights = match (&node_light[k0], &node_light[k1]) {
+        let lights = match (node_light(k0), node_light(k1)) {
             (Some(l0), Some(l1)) => Some((l0, l1)),
             _ => None,
         };
@@ -1003,7 +1058,7 @@ fn draw_edge(
                     &cell_seen.map(|c| 0.5 * f64::from(u8::from(c))),
                 );
                 let densities = [Density::cells(&cells, &moments), seen_cells];
-                splat_band(lo, hi, &densities, frame, &mut band, |pixel, [w, even]| {
+                splat_band(lo, hi, &densities, frame, band, |pixel, [w, even]| {
                     add(pixel, w, even)
                 });
                 continue;
@@ -1015,7 +1070,7 @@ fn draw_edge(
                 };
                 let spec_share = if grey > 0.0 { cells[c] / grey } else { 0.0 };
                 let densities = [Density::cells(&[cells[c]], &[moments[c]]), Density::even()];
-                splat_band(a, b, &densities, frame, &mut band, |pixel, [w, even]| {
+                splat_band(a, b, &densities, frame, band, |pixel, [w, even]| {
                     add(pixel, spec_share * w, even / seen_count)
                 });
             }
@@ -1065,7 +1120,7 @@ fn draw_edge(
                         if let (Some(a), Some(b)) = (line(first), line(k)) {
                             let run_cut = cut * (k - first) as f64;
                             let even = [Density::even(); 2];
-                            splat_band(a, b, &even, frame, &mut band, |pixel, [even, _]| {
+                            splat_band(a, b, &even, frame, band, |pixel, [even, _]| {
                                 out.add(pixel, [0.0; 3], [0.0; 3], 0.0, run_cut * even)
                             });
                         }
@@ -1111,8 +1166,8 @@ pub fn render_edges(
         .edges
         .par_iter()
         .zip(trims.par_iter())
-        .map(|(e, &trim)| {
-            let s = draw_edge(scene, bvh, faces, prepared, e, trim);
+        .map_init(DrawScratch::default, |scratch, (e, &trim)| {
+            let s = draw_edge(scene, bvh, faces, prepared, e, trim, scratch);
             progress.inc(1);
             s
         })
