@@ -243,9 +243,19 @@ pub fn slice_responses(
     material: &Prepared,
 ) -> Vec<SliceResponse> {
     let h = (l + v).normalize();
-    slice_responses_along(u, w, bounds, l, v, material, &|_, (sin, cos)| {
-        Cosines::of(cos * u + sin * w, l, v, h)
-    })
+    let mut out = Vec::new();
+    slice_responses_along(
+        u,
+        w,
+        bounds,
+        l,
+        v,
+        material,
+        &|_, (sin, cos)| Cosines::of(cos * u + sin * w, l, v, h),
+        &mut Vec::new(),
+        &mut out,
+    );
+    out
 }
 
 /// [`slice_responses`] with the light and view directions taken at each
@@ -256,36 +266,11 @@ pub fn slice_responses(
 /// change, so a fillet some pixels wide needs them point by point). `l`
 /// and `v`, the directions at the sweep's middle, place the quadrature's
 /// cuts and the visible range. The cos^k lobe's closed form takes `l` and
-/// `v` for the whole sweep.
-pub fn slice_responses_along(
-    u: DVec3,
-    w: DVec3,
-    bounds: &[f64],
-    l: DVec3,
-    v: DVec3,
-    material: &Prepared,
-    cosines: &impl Fn(f64, (f64, f64)) -> Cosines,
-) -> Vec<SliceResponse> {
-    let mut out = Vec::new();
-    slice_responses_into(
-        u,
-        w,
-        bounds,
-        l,
-        v,
-        material,
-        cosines,
-        &mut Vec::new(),
-        &mut out,
-    );
-    out
-}
-
-/// [`slice_responses_along`] into `out` (one response per slice), with
-/// `cuts` the quadrature's breakpoints' buffer: both are cleared first,
-/// and reused from call to call they spare the allocations.
+/// `v` for the whole sweep. The responses go into `out` (one per slice),
+/// with `cuts` the quadrature's breakpoints' buffer: both are cleared
+/// first, and reused from call to call they spare the allocations.
 #[allow(clippy::too_many_arguments)]
-pub fn slice_responses_into(
+pub fn slice_responses_along(
     u: DVec3,
     w: DVec3,
     bounds: &[f64],
@@ -659,10 +644,19 @@ mod tests {
                         Cosines::of(cos * u + sin * w, l, v, h)
                     };
                     evaluations.set(0);
-                    let fast: f64 = slice_responses_along(u, w, &bounds, l, v, &pm, &counted)
-                        .iter()
-                        .map(|r| r.specular[0])
-                        .sum();
+                    let mut responses = Vec::new();
+                    slice_responses_along(
+                        u,
+                        w,
+                        &bounds,
+                        l,
+                        v,
+                        &pm,
+                        &counted,
+                        &mut Vec::new(),
+                        &mut responses,
+                    );
+                    let fast: f64 = responses.iter().map(|r| r.specular[0]).sum();
                     let Some((a, b)) = sweep_range(u, w, turn, l, v) else {
                         continue;
                     };

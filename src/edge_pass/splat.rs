@@ -809,7 +809,7 @@ fn draw_edge<'a>(
                     };
                     fillet.at(shading, geometric)
                 };
-                super::response::slice_responses_into(
+                super::response::slice_responses_along(
                     su,
                     sw,
                     &shade_bounds[c..=c_end],
