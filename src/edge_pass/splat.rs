@@ -233,8 +233,6 @@ pub fn ends_by_vertex(edges: &[WorldEdge], extent: f64) -> EndsByVertex {
     let bits: [u32; 3] = std::array::from_fn(|a| {
         128 - ((hi[a] as i128 - lo[a] as i128).max(0) as u128).leading_zeros()
     });
-    let ends: Vec<u32>;
-    let same_vertex: Box<dyn Fn(usize, usize) -> bool + Sync>;
     if bits.iter().sum::<u32>() <= 96 {
         let pack = |id: usize| {
             let k = q(end_point(id));
@@ -244,8 +242,8 @@ pub fn ends_by_vertex(edges: &[WorldEdge], extent: f64) -> EndsByVertex {
         };
         let mut packed: Vec<u128> = (0..count).into_par_iter().map(pack).collect();
         packed.par_sort_unstable();
-        ends = packed.par_iter().map(|&v| v as u32).collect();
-        same_vertex = Box::new(move |i, j| packed[i] >> 32 == packed[j] >> 32);
+        let ends = packed.par_iter().map(|&v| v as u32).collect();
+        gather_runs(ends, |i, j| packed[i] >> 32 == packed[j] >> 32)
     } else {
         // Keys too far apart to pack (an extent far smaller than the
         // geometry): sort them whole.
@@ -254,11 +252,16 @@ pub fn ends_by_vertex(edges: &[WorldEdge], extent: f64) -> EndsByVertex {
             .map(|id| (q(end_point(id)), id as u32))
             .collect();
         keyed.par_sort_unstable();
-        ends = keyed.par_iter().map(|&(_, id)| id).collect();
-        same_vertex = Box::new(move |i, j| keyed[i].0 == keyed[j].0);
+        let ends = keyed.par_iter().map(|&(_, id)| id).collect();
+        gather_runs(ends, |i, j| keyed[i].0 == keyed[j].0)
     }
+}
+
+/// The runs of `ends` (sorted by vertex) whose neighbours `same_vertex`
+/// joins, and each end's run.
+fn gather_runs(ends: Vec<u32>, same_vertex: impl Fn(usize, usize) -> bool) -> EndsByVertex {
     let mut runs = Vec::new();
-    let mut run_of = vec![(0u32, 0u32); count];
+    let mut run_of = vec![(0u32, 0u32); ends.len()];
     let mut start = 0;
     while start < ends.len() {
         let mut stop = start + 1;
@@ -508,7 +511,6 @@ pub(super) fn face_b_normal(e: &WorldEdge) -> DVec3 {
     th.cos() * e.u + th.sin() * e.w
 }
 
-/// Draw one edge: its splats, in a deterministic order.
 /// One splat step of an edge: where along it, its view, its middle in
 /// camera space, the line's screen normal, and where its cells' visibility
 /// begins in [`DrawScratch::seen`].
@@ -544,6 +546,7 @@ pub(super) struct DrawScratch<'a> {
     lit: Vec<&'a Light>,
 }
 
+/// Draw one edge: its splats, in a deterministic order.
 fn draw_edge<'a>(
     scene: &'a Scene,
     bvh: &Bvh,
