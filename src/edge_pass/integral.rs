@@ -35,7 +35,7 @@ pub struct Sweep {
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
 fn across(sweep: &Sweep, x: DVec3) -> (f64, f64) {
     let (a, b) = (x.dot(sweep.u), x.dot(sweep.w));
-    (b.atan2(a), (a * a + b * b).sqrt())
+    (super::trig::atan2(b, a), (a * a + b * b).sqrt())
 }
 
 /// The sub-interval of [lo, hi] where cos(φ − centre) > 0, if any.

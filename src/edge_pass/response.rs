@@ -28,7 +28,7 @@ use glam::DVec3;
 use super::blinn::cos_power_integral;
 use super::cosines::Cosines;
 use super::integral::{visible_range, Sweep};
-use super::trig::sin_cos;
+use super::trig::Near;
 use crate::shade::ggx;
 use crate::shade::principled::{Model, Prepared};
 
@@ -207,7 +207,7 @@ const BONNET: [(f64, f64); MAX_NODES + 1] = {
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
 fn across(u: DVec3, w: DVec3, x: DVec3) -> (f64, f64) {
     let (a, b) = (x.dot(u), x.dot(w));
-    (b.atan2(a), (a * a + b * b).sqrt())
+    (super::trig::atan2(b, a), (a * a + b * b).sqrt())
 }
 
 /// `angle` moved by whole turns next to `near`.
@@ -251,7 +251,8 @@ pub fn slice_responses(
         l,
         v,
         material,
-        &|_, (sin, cos)| Cosines::of(cos * u + sin * w, l, v, h),
+        None,
+        &|_, (sin, cos), _| Cosines::of(cos * u + sin * w, l, v, h),
         &mut Vec::new(),
         &mut out,
     );
@@ -259,8 +260,10 @@ pub fn slice_responses(
 }
 
 /// [`slice_responses`] with the light and view directions taken at each
-/// point of the sweep: `cosines(φ, (sin φ, cos φ))` gives the BSDF's
-/// cosines at the fillet point of normal N(φ), its own light and view
+/// point of the sweep: `cosines(φ, (sin φ, cos φ), (sin ψ, cos ψ))` gives
+/// the BSDF's cosines at the fillet point of shading normal N(φ) and
+/// geometric normal angle ψ = `geometric.0 + geometric.1 × φ` (ψ = φ
+/// where `geometric` is `None`, the faces flat), its own light and view
 /// directions there (a light or viewer at distance d turns them by r/d
 /// per radian of φ, and near grazing Q changes by about 12× a direction's
 /// change, so a fillet some pixels wide needs them point by point). `l`
@@ -277,7 +280,8 @@ pub fn slice_responses_along(
     l: DVec3,
     v: DVec3,
     material: &Prepared,
-    cosines: &impl Fn(f64, (f64, f64)) -> Cosines,
+    geometric: Option<(f64, f64)>,
+    cosines: &impl Fn(f64, (f64, f64), (f64, f64)) -> Cosines,
     cuts: &mut Vec<f64>,
     out: &mut Vec<SliceResponse>,
 ) {
@@ -364,8 +368,12 @@ pub fn slice_responses_along(
     cuts.dedup();
 
     let specular_closed_form = matches!(model, Model::Blinn { .. });
-    let integrand = |phi: f64| -> ([f64; 3], [f64; 3]) {
-        let c = cosines(phi, sin_cos(phi));
+    // The nodes' sines and cosines come from the piece's centre, rotated
+    // (`Near`), in φ and in the geometric angle ψ.
+    let integrand = |phi: f64, near: &Near, near_g: &Near| -> ([f64; 3], [f64; 3]) {
+        let shading = near.at(phi);
+        let psi = geometric.map_or(shading, |(offset, scale)| near_g.at(offset + scale * phi));
+        let c = cosines(phi, shading, psi);
         let (nl, nv) = (c.nl, c.nv);
         if nl <= 0.0 || nv <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
@@ -391,9 +399,12 @@ pub fn slice_responses_along(
         let (lo, hi) = (pair[0], pair[1]);
         let len = hi - lo;
         let rule = nodes_for(lo, hi, &poles);
+        let centre = 0.5 * (lo + hi);
+        let near = Near::new(centre);
+        let near_g = geometric.map_or(near, |(offset, scale)| Near::new(offset + scale * centre));
         for (v, &(x, _)) in values.iter_mut().zip(rule) {
             let phi = lo + x * len;
-            let (d, s) = integrand(phi);
+            let (d, s) = integrand(phi, &near, &near_g);
             *v = [
                 d[0],
                 d[1],
@@ -639,7 +650,7 @@ mod tests {
                     let bounds: Vec<f64> = (0..=5).map(|k| turn * k as f64 / 5.0).collect();
                     // slice_responses, counting the integrand's evaluations.
                     let h = (l + v).normalize();
-                    let counted = |_: f64, (sin, cos): (f64, f64)| {
+                    let counted = |_: f64, (sin, cos): (f64, f64), _| {
                         evaluations.set(evaluations.get() + 1);
                         Cosines::of(cos * u + sin * w, l, v, h)
                     };
@@ -652,6 +663,7 @@ mod tests {
                         l,
                         v,
                         &pm,
+                        None,
                         &counted,
                         &mut Vec::new(),
                         &mut responses,

@@ -712,7 +712,7 @@ fn draw_edge<'a>(
                 continue;
             };
             let hv = (inc.to_light + view).normalize();
-            let phi_h = hv.dot(e.w).atan2(hv.dot(e.u));
+            let phi_h = super::trig::atan2(hv.dot(e.w), hv.dot(e.u));
             let c = 0.5 * (a + b);
             let phi_h =
                 phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
@@ -737,7 +737,7 @@ fn draw_edge<'a>(
         let su = lerp(e.shading[0][0], e.shading[1][0]).unwrap_or(e.u);
         let nbt = lerp(e.shading[0][1], e.shading[1][1]).unwrap_or_else(|| normal(phi1));
         let sw = (nbt - nbt.dot(su) * su).try_normalize().unwrap_or(e.w);
-        let theta_s = nbt.dot(sw).atan2(nbt.dot(su));
+        let theta_s = super::trig::atan2(nbt.dot(sw), nbt.dot(su));
         // (Flat faces take the geometric bounds as they are, no copy.)
         let (shade_bounds, jac): (&[f64], f64) = if theta_s > 1e-9 {
             mapped.clear();
@@ -804,14 +804,17 @@ fn draw_edge<'a>(
                     (e.u, e.w),
                     flat,
                 );
-                let cosines = |phi_s: f64, shading: (f64, f64)| {
-                    let geometric = if flat {
-                        shading
-                    } else {
-                        super::trig::sin_cos(to_geometric(phi_s))
-                    };
+                let cosines = |_: f64, shading: (f64, f64), geometric: (f64, f64)| {
                     fillet.at(shading, geometric)
                 };
+                // ψ = φ0 + φ_s (φ1 − φ0)/θ_s, as `to_geometric`.
+                let geometric = (!flat).then(|| {
+                    if theta_s > 1e-9 {
+                        (phi0, (phi1 - phi0) / theta_s)
+                    } else {
+                        (0.0, 1.0)
+                    }
+                });
                 super::response::slice_responses_along(
                     su,
                     sw,
@@ -819,6 +822,7 @@ fn draw_edge<'a>(
                     inc_g.to_light,
                     vg,
                     material,
+                    geometric,
                     &cosines,
                     cuts,
                     responses,

@@ -10,6 +10,7 @@
 /// Exact Fresnel reflectance of unpolarised light arriving at cos θ = `cos_i`
 /// (≥ 0) on an interface of relative index `eta` (outside → inside); 1 under
 /// total internal reflection.
+#[inline]
 pub fn dielectric(cos_i: f64, eta: f64) -> f64 {
     let c = cos_i.clamp(0.0, 1.0);
     let g2 = eta * eta - 1.0 + c * c;
@@ -33,6 +34,7 @@ pub fn f0_from_ior(eta: f64) -> f64 {
 }
 
 /// Schlick's approximation from `f0` at cos θ = `mu`.
+#[inline]
 pub fn schlick(f0: f64, mu: f64) -> f64 {
     let m = (1.0 - mu.clamp(0.0, 1.0)).powi(5);
     f0 + (1.0 - f0) * m

@@ -45,6 +45,7 @@ pub fn g2(cos_i: f64, cos_o: f64, alpha: f64) -> f64 {
 /// and with D = α² / (π d²), d = nh² (α² − 1) + 1,
 /// D G2 / (4 nv) = α² nl / (2π d² (nv √(…nl…) + nl √(…nv…))).
 /// Equal to `distribution(nh, α) * g2(nl, nv, α) / (4 nv)` to rounding.
+#[inline]
 pub fn lobe_cos(nl: f64, nv: f64, nh: f64, alpha: f64) -> f64 {
     let a2 = alpha * alpha;
     let d = nh * nh * (a2 - 1.0) + 1.0;

@@ -221,6 +221,7 @@ pub struct Prepared {
 /// Linear interpolation in a row over [0, 1] with nodes k/(n − 1), as
 /// Cycles' lookup tables read (exactly the trilinear lookup with the other
 /// coordinates fixed).
+#[inline]
 fn row_lookup(row: &[f64], x: f64) -> f64 {
     let n = (row.len() - 1) as f64;
     let x = x.clamp(0.0, 1.0) * n;
@@ -294,6 +295,7 @@ impl<const N: usize> SmoothRow<N> {
     }
 
     /// The row at μ (clamped to [0, 1]).
+    #[inline]
     fn at(&self, mu: f64) -> f64 {
         let n = (N - 1) as f64;
         let x = mu.clamp(0.0, 1.0) * n;
@@ -310,6 +312,7 @@ impl<const N: usize> SmoothRow<N> {
 
 impl Prepared {
     /// Set up the BSDF for a view at cos θ = `mu` from the normal.
+    #[inline]
     pub fn setup(&self, mu: f64) -> ViewSetup {
         let (alpha, metallic, f0_metal) = (self.alpha, self.metallic, self.f0_metal);
         let f0 = fresnel::f0_from_ior(IOR);
@@ -368,6 +371,7 @@ impl ViewSetup {
     }
 
     /// [`Self::eval_cos`] as its (diffuse, specular) parts.
+    #[inline]
     pub fn eval_cos_split(&self, nl: f64, nv: f64, nh: f64, hl: f64) -> ([f64; 3], [f64; 3]) {
         if nl <= 0.0 || nv <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
