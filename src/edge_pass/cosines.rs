@@ -40,6 +40,67 @@ impl Cosines {
     }
 }
 
+/// Four sets of [`Cosines`], by cosine then lane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cosines4 {
+    pub nl: [f64; 4],
+    pub nv: [f64; 4],
+    pub nh: [f64; 4],
+    pub hl: [f64; 4],
+}
+
+/// The cosines at the nodes of a sweep: at angle φ, with the shading and
+/// geometric normals' (sin, cos), one node at a time or four. Closures
+/// `Fn(φ, shading, geometric) -> Cosines` are sweeps that take four nodes
+/// one at a time.
+pub trait SweepCosines {
+    fn at(&self, phi: f64, shading: (f64, f64), geometric: (f64, f64)) -> Cosines;
+
+    /// Four nodes: their angles, and the shading and geometric normals'
+    /// sines and cosines by lane.
+    fn at4(
+        &self,
+        phi: [f64; 4],
+        shading: ([f64; 4], [f64; 4]),
+        geometric: ([f64; 4], [f64; 4]),
+    ) -> Cosines4 {
+        let each: [Cosines; 4] = std::array::from_fn(|k| {
+            self.at(
+                phi[k],
+                (shading.0[k], shading.1[k]),
+                (geometric.0[k], geometric.1[k]),
+            )
+        });
+        Cosines4 {
+            nl: each.map(|c| c.nl),
+            nv: each.map(|c| c.nv),
+            nh: each.map(|c| c.nh),
+            hl: each.map(|c| c.hl),
+        }
+    }
+}
+
+impl<F: Fn(f64, (f64, f64), (f64, f64)) -> Cosines> SweepCosines for F {
+    fn at(&self, phi: f64, shading: (f64, f64), geometric: (f64, f64)) -> Cosines {
+        self(phi, shading, geometric)
+    }
+}
+
+impl SweepCosines for FilletCosines {
+    fn at(&self, _: f64, shading: (f64, f64), geometric: (f64, f64)) -> Cosines {
+        FilletCosines::at(self, shading, geometric)
+    }
+
+    fn at4(
+        &self,
+        _: [f64; 4],
+        shading: ([f64; 4], [f64; 4]),
+        geometric: ([f64; 4], [f64; 4]),
+    ) -> Cosines4 {
+        FilletCosines::at4(self, shading, geometric)
+    }
+}
+
 /// A frame's two axes dotted with a vector: X·(cos φ A + sin φ B) =
 /// cos φ x[0] + sin φ x[1].
 #[derive(Clone, Copy, Debug)]
@@ -203,6 +264,88 @@ impl FilletCosines {
             hl: 0.5 * sum,
         }
     }
+
+    /// [`FilletCosines::at`] at four nodes, given the shading and
+    /// geometric normals' (sines, cosines) by lane: the same values to the
+    /// bit, as lane loops that a compiler can vectorise.
+    #[inline]
+    pub fn at4(&self, (ss, cs): ([f64; 4], [f64; 4]), geometric: ([f64; 4], [f64; 4])) -> Cosines4 {
+        let (sg, cg) = if self.same { (ss, cs) } else { geometric };
+        let mut n_dot_g = [1.0; 4];
+        if !self.same {
+            let c = &self.cross;
+            for k in 0..4 {
+                n_dot_g[k] =
+                    cs[k] * (cg[k] * c[0] + sg[k] * c[1]) + ss[k] * (cg[k] * c[2] + sg[k] * c[3]);
+            }
+        }
+        let s = self.offset;
+        // Per source: (cos, inv_len, g_dot) by lane.
+        let seen = |source: &Source| -> ([f64; 4], [f64; 4], [f64; 4]) {
+            let (mut cos, mut inv_len, mut g_dot) = ([0.0; 4], [1.0; 4], [0.0; 4]);
+            match *source {
+                Source::Point {
+                    dd,
+                    shading: across_n,
+                    geometric: across_g,
+                } => {
+                    for k in 0..4 {
+                        let n_dot = across_n.at((ss[k], cs[k]));
+                        g_dot[k] = if self.same {
+                            n_dot
+                        } else {
+                            across_g.at((sg[k], cg[k]))
+                        };
+                        inv_len[k] = (dd - 2.0 * s * g_dot[k] + s * s).sqrt().recip();
+                        cos[k] = (n_dot - s * n_dot_g[k]) * inv_len[k];
+                    }
+                }
+                Source::Parallel {
+                    shading: across_n,
+                    geometric: across_g,
+                } => {
+                    for k in 0..4 {
+                        cos[k] = across_n.at((ss[k], cs[k]));
+                        g_dot[k] = across_g.at((sg[k], cg[k]));
+                    }
+                }
+            }
+            (cos, inv_len, g_dot)
+        };
+        let ((l_cos, l_inv, l_g), (v_cos, v_inv, v_g)) = (seen(&self.light), seen(&self.view));
+        let d = self.d_dot;
+        let mut lv = [d; 4];
+        match (&self.light, &self.view) {
+            (Source::Point { .. }, Source::Point { .. }) => {
+                for k in 0..4 {
+                    lv[k] = (d - s * (l_g[k] + v_g[k]) + s * s) * l_inv[k] * v_inv[k];
+                }
+            }
+            (Source::Point { .. }, Source::Parallel { .. }) => {
+                for k in 0..4 {
+                    lv[k] = (d - s * v_g[k]) * l_inv[k];
+                }
+            }
+            (Source::Parallel { .. }, Source::Point { .. }) => {
+                for k in 0..4 {
+                    lv[k] = (d - s * l_g[k]) * v_inv[k];
+                }
+            }
+            (Source::Parallel { .. }, Source::Parallel { .. }) => {}
+        }
+        let mut out = Cosines4 {
+            nl: l_cos,
+            nv: v_cos,
+            nh: [0.0; 4],
+            hl: [0.0; 4],
+        };
+        for k in 0..4 {
+            let sum = (2.0 + 2.0 * lv[k]).max(0.0).sqrt();
+            out.nh[k] = (l_cos[k] + v_cos[k]) / sum;
+            out.hl[k] = 0.5 * sum;
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -275,6 +418,22 @@ mod tests {
                     worst = worst.max((a - b).abs());
                 }
                 checked += 1;
+            }
+            // Four nodes at once are the four one at a time, to the bit.
+            for k in 0..2 {
+                let phi = [0, 1, 2, 3].map(|j| -1.0 + 0.4 * (4 * k + j) as f64);
+                let psi = phi.map(|p| if same { p } else { 0.3 + 0.6 * p });
+                let lanes = |x: [f64; 4]| (x.map(f64::sin), x.map(f64::cos));
+                let four = fc.at4(lanes(phi), lanes(psi));
+                for j in 0..4 {
+                    let one = fc.at(phi[j].sin_cos(), psi[j].sin_cos());
+                    let bits = |c: [f64; 4]| c[j].to_bits();
+                    assert_eq!(
+                        [bits(four.nl), bits(four.nv), bits(four.nh), bits(four.hl)],
+                        [one.nl, one.nv, one.nh, one.hl].map(f64::to_bits),
+                        "case {case}, node {j}"
+                    );
+                }
             }
         }
         assert!(checked > 3000, "{checked} checked");

@@ -26,7 +26,7 @@ use std::sync::OnceLock;
 use glam::DVec3;
 
 use super::blinn::cos_power_integral;
-use super::cosines::Cosines;
+use super::cosines::{Cosines, SweepCosines};
 use super::integral::{visible_range, Sweep};
 use super::trig::Near;
 use crate::shade::ggx;
@@ -260,8 +260,9 @@ pub fn slice_responses(
 }
 
 /// [`slice_responses`] with the light and view directions taken at each
-/// point of the sweep: `cosines(φ, (sin φ, cos φ), (sin ψ, cos ψ))` gives
-/// the BSDF's cosines at the fillet point of shading normal N(φ) and
+/// point of the sweep: `cosines.at(φ, (sin φ, cos φ), (sin ψ, cos ψ))`
+/// (or `at4` for four nodes) gives the BSDF's cosines at the fillet point
+/// of shading normal N(φ) and
 /// geometric normal angle ψ = `geometric.0 + geometric.1 × φ` (ψ = φ
 /// where `geometric` is `None`, the faces flat), its own light and view
 /// directions there (a light or viewer at distance d turns them by r/d
@@ -281,7 +282,7 @@ pub fn slice_responses_along(
     v: DVec3,
     material: &Prepared,
     geometric: Option<(f64, f64)>,
-    cosines: &impl Fn(f64, (f64, f64), (f64, f64)) -> Cosines,
+    cosines: &impl SweepCosines,
     cuts: &mut Vec<f64>,
     out: &mut Vec<SliceResponse>,
 ) {
@@ -373,7 +374,7 @@ pub fn slice_responses_along(
     let integrand = |phi: f64, near: &Near, near_g: &Near| -> ([f64; 3], [f64; 3]) {
         let shading = near.at(phi);
         let psi = geometric.map_or(shading, |(offset, scale)| near_g.at(offset + scale * phi));
-        let c = cosines(phi, shading, psi);
+        let c = cosines.at(phi, shading, psi);
         let (nl, nv) = (c.nl, c.nv);
         if nl <= 0.0 || nv <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
@@ -402,7 +403,39 @@ pub fn slice_responses_along(
         let centre = 0.5 * (lo + hi);
         let near = Near::new(centre);
         let near_g = geometric.map_or(near, |(offset, scale)| Near::new(offset + scale * centre));
-        for (v, &(x, _)) in values.iter_mut().zip(rule) {
+        // Four nodes at a time where the BSDF allows (the Principled
+        // model), the same values as one at a time; the rest one by one.
+        let mut batched = 0;
+        while !specular_closed_form && batched + 4 <= rule.len() {
+            let phi: [f64; 4] = std::array::from_fn(|k| lo + rule[batched + k].0 * len);
+            let shading = near.at4(phi);
+            let psi = geometric.map_or(shading, |(offset, scale)| {
+                near_g.at4(phi.map(|phi| offset + scale * phi))
+            });
+            let c = cosines.at4(phi, shading, psi);
+            let Some((d, s)) = material.eval_cos_split4(c.nl, c.nv, c.nh, c.hl) else {
+                break;
+            };
+            for (k, v) in values[batched..batched + 4].iter_mut().enumerate() {
+                let nv = c.nv[k];
+                *v = if c.nl[k] <= 0.0 || nv <= 0.0 {
+                    [0.0; QUANTITIES]
+                } else {
+                    let s = [s[0][k] * nv, s[1][k] * nv, s[2][k] * nv];
+                    [
+                        d[0][k] * nv,
+                        d[1][k] * nv,
+                        d[2][k] * nv,
+                        s[0],
+                        s[1],
+                        s[2],
+                        phi[k] * (s[0] + s[1] + s[2]),
+                    ]
+                };
+            }
+            batched += 4;
+        }
+        for (v, &(x, _)) in values.iter_mut().zip(rule).skip(batched) {
             let phi = lo + x * len;
             let (d, s) = integrand(phi, &near, &near_g);
             *v = [

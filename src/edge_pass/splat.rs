@@ -804,9 +804,6 @@ fn draw_edge<'a>(
                     (e.u, e.w),
                     flat,
                 );
-                let cosines = |_: f64, shading: (f64, f64), geometric: (f64, f64)| {
-                    fillet.at(shading, geometric)
-                };
                 // ψ = φ0 + φ_s (φ1 − φ0)/θ_s, as `to_geometric`.
                 let geometric = (!flat).then(|| {
                     if theta_s > 1e-9 {
@@ -823,7 +820,7 @@ fn draw_edge<'a>(
                     vg,
                     material,
                     geometric,
-                    &cosines,
+                    &fillet,
                     cuts,
                     responses,
                 );

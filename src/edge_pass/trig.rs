@@ -131,6 +131,42 @@ impl Near {
     }
 }
 
+impl Near {
+    /// [`Near::at`] at four angles: (sines, cosines), the same values to
+    /// the bit, as lane loops that a compiler can vectorise.
+    #[inline]
+    pub fn at4(&self, x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+        let mut d = [0.0; 4];
+        let mut near = true;
+        for k in 0..4 {
+            d[k] = x[k] - self.centre;
+            // (A NaN fails the comparison and takes the plain path, as in
+            // `at`.)
+            near &= d[k].abs() <= std::f64::consts::FRAC_PI_4;
+        }
+        let (mut sin, mut cos) = ([0.0; 4], [0.0; 4]);
+        if !near {
+            for k in 0..4 {
+                (sin[k], cos[k]) = self.at(x[k]);
+            }
+            return (sin, cos);
+        }
+        // `kernel`, lane by lane, then the rotation.
+        for k in 0..4 {
+            let (r, z) = (d[k], d[k] * d[k]);
+            let sin_poly = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
+            let sin_r = r + r * z * sin_poly;
+            let cos_poly = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
+            let hz = 0.5 * z;
+            let w = 1.0 - hz;
+            let cos_r = w + (((1.0 - w) - hz) + z * z * cos_poly);
+            sin[k] = self.sin * cos_r + self.cos * sin_r;
+            cos[k] = self.cos * cos_r - self.sin * sin_r;
+        }
+        (sin, cos)
+    }
+}
+
 /// atan(x) ≈ x − x³ (T0 + x² T1 + … + x²⁰ T10) on |x| ≤ 7/16, split in odd
 /// and even powers of x⁴ (fdlibm's aT).
 const AT: [f64; 11] = [
@@ -319,6 +355,26 @@ mod tests {
         }
         eprintln!("atan2: worst error {worst_ulps:.2} units in the last place");
         assert!(worst_ulps <= 1.0, "worst error {worst_ulps} ulp");
+    }
+
+    /// Four angles at once are the four one at a time, to the bit, near
+    /// and past π/4 from the centre.
+    #[test]
+    fn near_four_at_once_is_near_one_at_a_time() {
+        for centre in [-2.0, 0.0, 0.7, 3.1] {
+            let near = Near::new(centre);
+            for spread in [0.01, 0.3, 0.78, 0.9] {
+                let x = [-1.0, -0.3, 0.5, 1.0].map(|f| centre + f * spread);
+                let (s4, c4) = near.at4(x);
+                for k in 0..4 {
+                    let (s, c) = near.at(x[k]);
+                    assert_eq!(
+                        (s4[k].to_bits(), c4[k].to_bits()),
+                        (s.to_bits(), c.to_bits())
+                    );
+                }
+            }
+        }
     }
 
     /// The rotated steps against the C library: every step size and start

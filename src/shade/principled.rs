@@ -198,6 +198,9 @@ impl Material {
     }
 }
 
+/// A colour at each of four points: by channel, then point (lane).
+pub type ColourLanes = [[f64; 4]; 3];
+
 /// A material prepared for one BSDF model: see [`Material::prepare`].
 #[derive(Clone, Debug)]
 pub struct Prepared {
@@ -351,6 +354,81 @@ impl Prepared {
         }
     }
 
+    /// [`Prepared::setup`] at N·V = `nv[k]` and then
+    /// [`ViewSetup::eval_cos_split`] at lane k's cosines, for four sets of
+    /// cosines at once and the Principled model only (the diffuse and
+    /// specular parts, per channel and lane): the same operations in the
+    /// same order, so the same values to the bit, written as lane loops
+    /// that a compiler can vectorise (the φ-integral's nodes come four at a
+    /// time). `None` for the cos^k model.
+    #[inline]
+    pub fn eval_cos_split4(
+        &self,
+        nl: [f64; 4],
+        nv: [f64; 4],
+        nh: [f64; 4],
+        hl: [f64; 4],
+    ) -> Option<(ColourLanes, ColourLanes)> {
+        if self.model != Model::Principled {
+            return None;
+        }
+        let (alpha, metallic) = (self.alpha, self.metallic);
+        let f0 = fresnel::f0_from_ior(IOR);
+        let (mut e, mut lost) = ([0.0; 4], [0.0; 4]);
+        for k in 0..4 {
+            e[k] = self.e_row.at(nv[k]);
+            lost[k] = (1.0 - e[k].max(1e-6)) / e[k].max(1e-6);
+        }
+        let mut metal_ms = [[1.0; 4]; 3];
+        if metallic > 0.0 {
+            for c in 0..3 {
+                for k in 0..4 {
+                    metal_ms[c][k] = 1.0 + self.fms_metal[c] * lost[k];
+                }
+            }
+        }
+        let (mut dielectric_ms, mut diffuse_weight) = ([1.0; 4], [0.0; 4]);
+        if metallic < 1.0 {
+            for k in 0..4 {
+                dielectric_ms[k] = 1.0 + self.fms_dielectric * lost[k];
+                let s = row_lookup(&self.s_row, nv[k]);
+                let layer = e[k] * dielectric_ms[k] * (f0 + (1.0 - f0) * s);
+                diffuse_weight[k] = (1.0 - layer).clamp(0.0, 1.0);
+            }
+        }
+        let mut lit = [false; 4];
+        for k in 0..4 {
+            lit[k] = nl[k] > 0.0 && nv[k] > 0.0;
+        }
+        let mut diffuse = [[0.0; 4]; 3];
+        for c in 0..3 {
+            let d = (1.0 - metallic) * self.base[c];
+            for k in 0..4 {
+                let v = d * diffuse_weight[k] * FRAC_1_PI * nl[k];
+                diffuse[c][k] = if lit[k] { v } else { 0.0 };
+            }
+        }
+        let mut lobe = [0.0; 4];
+        if alpha * alpha > 1e-7 {
+            for k in 0..4 {
+                lobe[k] = ggx::lobe_cos(nl[k], nv[k], nh[k], alpha);
+            }
+        }
+        let mut diel = [0.0; 4];
+        for k in 0..4 {
+            diel[k] = (1.0 - metallic) * fresnel::dielectric(hl[k], IOR) * dielectric_ms[k];
+        }
+        let mut specular = [[0.0; 4]; 3];
+        for c in 0..3 {
+            for k in 0..4 {
+                let metal = metallic * fresnel::schlick(self.f0_metal[c], hl[k]) * metal_ms[c][k];
+                let v = lobe[k] * (metal + diel[k]);
+                specular[c][k] = if lit[k] { v } else { 0.0 };
+            }
+        }
+        Some((diffuse, specular))
+    }
+
     /// The specular lobe's GGX α (as the material's).
     pub fn alpha(&self) -> f64 {
         self.alpha
@@ -425,6 +503,56 @@ mod tests {
     /// off at 1/31–4/31; each roughness is printed, and the spline held
     /// within 1e-3 (measured at most 9.2e-4, at 4/31, where the linear read
     /// is 8.1e-4 off; at 3/31 7.2e-4 against 2.8e-4).
+    /// Four points at once ([`Prepared::eval_cos_split4`]) are the four
+    /// one at a time (`setup` then `eval_cos_split`), to the bit, for
+    /// metals, dielectrics and blends, over roughness, lit and unlit
+    /// cosines; the cos^k model has no four-at-once path.
+    #[test]
+    fn four_points_at_once_are_four_one_at_a_time() {
+        let mut rng = crate::test_rng::XorShift::new(0x51D_F00D);
+        let mut checked = 0;
+        for metallic in [0.0, 0.4, 1.0] {
+            for r in [0.02, 0.1, 0.35, 0.8, 1.0] {
+                let m = Material {
+                    base_color: [0.8, 0.5, 0.2],
+                    metallic,
+                    roughness: r,
+                    emission: [0.0; 3],
+                };
+                let p = m.prepare(Model::Principled);
+                for _ in 0..200 {
+                    let mut lane = || 1.2 * rng.unit() - 0.2;
+                    let (nl, nv, nh, hl) = (
+                        [0; 4].map(|_| lane()),
+                        [0; 4].map(|_| lane()),
+                        [0; 4].map(|_| lane()),
+                        [0; 4].map(|_| lane()),
+                    );
+                    let (d4, s4) = p.eval_cos_split4(nl, nv, nh, hl).expect("Principled");
+                    for k in 0..4 {
+                        let (d, s) = p.setup(nv[k]).eval_cos_split(nl[k], nv[k], nh[k], hl[k]);
+                        for c in 0..3 {
+                            assert_eq!(d4[c][k].to_bits(), d[c].to_bits(), "diffuse {c} lane {k}");
+                            assert_eq!(s4[c][k].to_bits(), s[c].to_bits(), "specular {c} lane {k}");
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 3 * 5 * 200 * 4);
+        let blinn = Material {
+            base_color: [0.8; 3],
+            metallic: 0.0,
+            roughness: 0.3,
+            emission: [0.0; 3],
+        }
+        .prepare(Model::Blinn { exponent: 20.0 });
+        assert!(blinn
+            .eval_cos_split4([0.5; 4], [0.5; 4], [0.9; 4], [0.7; 4])
+            .is_none());
+    }
+
     #[test]
     fn albedo_spline_is_closer_to_the_exact_albedo() {
         let (mut spline_worst, mut linear_worst, mut factor_worst) = (0.0f64, 0.0f64, 0.0f64);
