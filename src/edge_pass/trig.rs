@@ -123,15 +123,18 @@ impl Near {
         if d.abs() > std::f64::consts::FRAC_PI_4 || d.is_nan() {
             return sin_cos(x);
         }
-        let (sin_d, cos_d) = kernel(d);
+        self.turned(kernel(d))
+    }
+
+    /// The centre's (sin, cos) turned by an angle d given as (sin d, cos d).
+    #[inline]
+    fn turned(&self, (sin_d, cos_d): (f64, f64)) -> (f64, f64) {
         (
             self.sin * cos_d + self.cos * sin_d,
             self.cos * cos_d - self.sin * sin_d,
         )
     }
-}
 
-impl Near {
     /// [`Near::at`] at four angles: (sines, cosines), the same values to
     /// the bit, as lane loops that a compiler can vectorise.
     #[inline]
@@ -151,17 +154,8 @@ impl Near {
             }
             return (sin, cos);
         }
-        // `kernel`, lane by lane, then the rotation.
         for k in 0..4 {
-            let (r, z) = (d[k], d[k] * d[k]);
-            let sin_poly = S[0] + z * (S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
-            let sin_r = r + r * z * sin_poly;
-            let cos_poly = C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))));
-            let hz = 0.5 * z;
-            let w = 1.0 - hz;
-            let cos_r = w + (((1.0 - w) - hz) + z * z * cos_poly);
-            sin[k] = self.sin * cos_r + self.cos * sin_r;
-            cos[k] = self.cos * cos_r - self.sin * sin_r;
+            (sin[k], cos[k]) = self.turned(kernel(d[k]));
         }
         (sin, cos)
     }
