@@ -105,6 +105,21 @@ fn node_thresholds() -> &'static [f64; MAX_NODES + 1] {
 /// Diffuse (3), specular (3) and the specular moment: what a piece sums.
 const QUANTITIES: usize = 7;
 
+/// What a piece sums at a node at angle `phi` with diffuse and specular
+/// parts `d` and `s` of the integrand (times N·V): both, and the specular
+/// moment φ (s_R + s_G + s_B).
+fn quantities(phi: f64, d: [f64; 3], s: [f64; 3]) -> [f64; QUANTITIES] {
+    [
+        d[0],
+        d[1],
+        d[2],
+        s[0],
+        s[1],
+        s[2],
+        phi * (s[0] + s[1] + s[2]),
+    ]
+}
+
 /// Partial integrals of the polynomial that interpolates a piece's values
 /// at the n nodes of its Gauss–Legendre rule on [0, 1]: with the
 /// interpolant as a Legendre series in ξ = 2x − 1,
@@ -421,16 +436,8 @@ pub fn slice_responses_along(
                 *v = if c.nl[k] <= 0.0 || nv <= 0.0 {
                     [0.0; QUANTITIES]
                 } else {
-                    let s = [s[0][k] * nv, s[1][k] * nv, s[2][k] * nv];
-                    [
-                        d[0][k] * nv,
-                        d[1][k] * nv,
-                        d[2][k] * nv,
-                        s[0],
-                        s[1],
-                        s[2],
-                        phi[k] * (s[0] + s[1] + s[2]),
-                    ]
+                    let times_nv = |x: [[f64; 4]; 3]| [0, 1, 2].map(|c| x[c][k] * nv);
+                    quantities(phi[k], times_nv(d), times_nv(s))
                 };
             }
             batched += 4;
@@ -438,15 +445,7 @@ pub fn slice_responses_along(
         for (v, &(x, _)) in values.iter_mut().zip(rule).skip(batched) {
             let phi = lo + x * len;
             let (d, s) = integrand(phi, &near, &near_g);
-            *v = [
-                d[0],
-                d[1],
-                d[2],
-                s[0],
-                s[1],
-                s[2],
-                phi * (s[0] + s[1] + s[2]),
-            ];
+            *v = quantities(phi, d, s);
         }
         let values = &values[..rule.len()];
         while slice + 1 < bounds.len() - 1 && lo >= bounds[slice + 1] {
