@@ -54,15 +54,18 @@ pub struct FeatureEdge {
     pub faces: [u32; 2],
     /// Which side of each face's triangle the edge is (0: v0v1, 1: v1v2, 2: v2v0).
     pub slots: [u8; 2],
-    /// Unit outward normals of A and B (B flipped when the winding of the
-    /// two faces disagrees).
+    /// Unit outward normals of A and B. In a closed piece they point out of
+    /// the solid whatever the winding (an inside-out or partly flipped
+    /// solid is turned, by its signed volume); in an open one they follow A's
+    /// winding, B's flipped when the two faces' windings disagree.
     pub normal_a: Vec3,
     pub normal_b: Vec3,
     /// Turning angle θ = acos(nA·nB), radians.
     pub angle: f64,
     pub kind: EdgeKind,
-    /// The two faces traverse the edge in the same direction: their normals
-    /// disagree, so B's was flipped and the convexity is a guess.
+    /// The two faces traverse the edge in the same direction: their
+    /// windings disagree, so B's normal was flipped (in an open piece the
+    /// convexity then rests on A's winding).
     pub inconsistent_winding: bool,
 }
 
@@ -177,6 +180,84 @@ pub(crate) fn half_edges_by_edge(
     (start, half)
 }
 
+/// Per triangle, +1 or −1: the sign that turns its wound normal out of the
+/// solid it bounds.
+///
+/// Triangles joined across manifold edges form pieces. A piece none of
+/// whose sides lacks a neighbour (no boundary, no non-manifold edge) is
+/// closed. Its triangles are given orientations that agree across every
+/// shared edge, by a breadth-first walk from its first triangle: two
+/// triangles agree when they traverse their shared edge in opposite
+/// directions. The signed volume ∑ s·(a − o)·((b − o) × (c − o))/6 of the
+/// piece so oriented then says which way is out. Open pieces (a sheet has
+/// no inside), non-orientable ones and pieces of no volume keep their
+/// winding: +1.
+fn outward_signs(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    normals: &[DVec3],
+    neighbours: &[[u32; 3]],
+) -> Vec<i8> {
+    let n = triangles.len();
+    let mut sign = vec![0i8; n];
+    let mut outward = vec![1i8; n];
+    let mut piece: Vec<usize> = Vec::new();
+    let pos = |v: u32| positions[v as usize].as_dvec3();
+    for seed in 0..n {
+        if sign[seed] != 0 || normals[seed] == DVec3::ZERO {
+            continue;
+        }
+        piece.clear();
+        piece.push(seed);
+        sign[seed] = 1;
+        let (mut closed, mut orientable) = (true, true);
+        let mut next = 0;
+        while next < piece.len() {
+            let f = piece[next];
+            next += 1;
+            let t = triangles[f];
+            for k in 0..3 {
+                let g = neighbours[f][k];
+                if g == NONE {
+                    closed = false;
+                    continue;
+                }
+                let g = g as usize;
+                let (a0, a1) = (t[k], t[(k + 1) % 3]);
+                let tg = triangles[g];
+                let same_direction = (0..3).any(|j| tg[j] == a0 && tg[(j + 1) % 3] == a1);
+                let agreeing = if same_direction { -sign[f] } else { sign[f] };
+                if sign[g] == 0 {
+                    sign[g] = agreeing;
+                    piece.push(g);
+                } else if sign[g] != agreeing {
+                    orientable = false;
+                }
+            }
+        }
+        if !(closed && orientable) {
+            continue;
+        }
+        let o = pos(triangles[seed][0]);
+        let (mut volume, mut lo, mut hi) = (0.0, o, o);
+        for &f in &piece {
+            let [a, b, c] = triangles[f].map(pos);
+            volume += f64::from(sign[f]) * (a - o).dot((b - o).cross(c - o)) / 6.0;
+            lo = lo.min(a).min(b).min(c);
+            hi = hi.max(a).max(b).max(c);
+        }
+        let size = (hi - lo).length();
+        if volume.abs() <= 1e-9 * size * size * size {
+            continue;
+        }
+        let out = if volume > 0.0 { 1 } else { -1 };
+        for &f in &piece {
+            outward[f] = out * sign[f];
+        }
+    }
+    outward
+}
+
 /// Detect the feature edges of a welded mesh.
 ///
 /// `positions` are the welded positions and `triangles` index them (mesh
@@ -280,6 +361,28 @@ pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOp
             i = j;
         }
     }
+    // Turn the feature edges of closed pieces wound inside out (wholly or
+    // in part) to the solid's outside: the normals are outward ones, and
+    // a ridge stays convex whatever the winding.
+    let outward = outward_signs(&positions, &triangles, &normals, &neighbours);
+    for e in &mut edges {
+        if outward[e.faces[0] as usize] < 0 {
+            e.normal_a = -e.normal_a;
+            e.normal_b = -e.normal_b;
+            e.kind = match e.kind {
+                EdgeKind::Convex => {
+                    counts.convex -= 1;
+                    counts.concave += 1;
+                    EdgeKind::Concave
+                }
+                EdgeKind::Concave => {
+                    counts.concave -= 1;
+                    counts.convex += 1;
+                    EdgeKind::Convex
+                }
+            };
+        }
+    }
     Detected {
         topology: Topology {
             positions,
@@ -377,13 +480,70 @@ mod tests {
         assert_eq!(d.counts.convex, 12);
     }
 
+    /// Each edge's normals and kind, keyed by its vertices (sorted).
+    fn by_vertices(d: &Detected) -> Vec<([u32; 2], Vec3, Vec3, EdgeKind)> {
+        let mut out: Vec<_> = d
+            .edges
+            .iter()
+            .map(|e| {
+                let mut v = e.vertices;
+                v.sort_unstable();
+                (v, e.normal_a, e.normal_b, e.kind)
+            })
+            .collect();
+        out.sort_by_key(|e| e.0);
+        out
+    }
+
+    /// A closed box wound inside out, wholly or in part, is still a box: its
+    /// ridges are convex and its normals point out of it, the same edge for
+    /// edge as the outward-wound box's (mirrored CAD parts and meshes with
+    /// flipped faces are wound so).
     #[test]
-    fn flipped_box_reports_concave() {
-        let (p, mut t) = cube();
-        for tri in &mut t {
-            tri.swap(1, 2);
+    fn inside_out_and_partly_flipped_boxes_are_turned_outward() {
+        let (p, t) = cube();
+        let want = by_vertices(&detect(p.clone(), t.clone(), &DetectOptions::default()));
+        let inside_out: Vec<[u32; 3]> = t.iter().map(|tri| [tri[0], tri[2], tri[1]]).collect();
+        // One face (both its triangles) and one lone triangle flipped: the
+        // face's four ridges and two of the triangle's sides (the third is
+        // its quad's diagonal) then join disagreeing windings.
+        let mut partly = t.clone();
+        for f in [2, 3, 7] {
+            partly[f].swap(1, 2);
         }
-        let d = detect(p, t, &DetectOptions::default());
-        assert_eq!(d.counts.concave, 12, "an inside-out box is all valleys");
+        for (name, tris, disagreeing) in [("inside out", inside_out, 0), ("partly", partly, 6)] {
+            let d = detect(p.clone(), tris, &DetectOptions::default());
+            assert_eq!(d.counts.convex, 12, "{name}");
+            assert_eq!(d.counts.concave, 0, "{name}");
+            assert_eq!(d.counts.inconsistent_winding, disagreeing, "{name}");
+            let got = by_vertices(&d);
+            for (g, w) in got.iter().zip(&want) {
+                assert_eq!(g.0, w.0, "{name}");
+                assert!(
+                    (g.1 - w.1).length() < 1e-6 && (g.2 - w.2).length() < 1e-6,
+                    "{name}: {g:?} vs {w:?}"
+                );
+                assert_eq!(g.3, w.3, "{name}");
+            }
+        }
+    }
+
+    /// A sheet has no inside: an open box (its top removed) keeps its
+    /// winding, so wound inside out its rim and walls read as valleys.
+    #[test]
+    fn open_pieces_keep_their_winding() {
+        let (p, t) = cube();
+        let open: Vec<[u32; 3]> = t[..2].iter().chain(&t[4..]).copied().collect();
+        let d = detect(p.clone(), open.clone(), &DetectOptions::default());
+        assert_eq!(
+            (d.counts.convex, d.counts.concave, d.counts.boundary),
+            (8, 0, 4)
+        );
+        let flipped: Vec<[u32; 3]> = open.iter().map(|tri| [tri[0], tri[2], tri[1]]).collect();
+        let d = detect(p, flipped, &DetectOptions::default());
+        assert_eq!(
+            (d.counts.convex, d.counts.concave, d.counts.boundary),
+            (0, 8, 4)
+        );
     }
 }

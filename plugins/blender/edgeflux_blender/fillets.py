@@ -205,8 +205,9 @@ def shading_normals(mesh, edges):
     (E, 2, 2, 3) of [[n_A, n_B] at P0, [n_A, n_B] at P1] in mesh space.
 
     At each endpoint, for each side, the corner normal of the face there
-    whose plane normal is closest to that side's face normal; a side with no
-    such corner keeps its flat face normal. This is what edgeflux's renderer
+    whose plane is closest to that side's face (whichever way either is
+    wound), turned to agree with the annotated normal; a side with no such
+    corner keeps its flat face normal. This is what edgeflux's renderer
     reads (`WorldEdge::shading`): beside a smooth-shaded face (a turned
     part's side) the normals change along the edge."""
     n_loops = len(mesh.loops)
@@ -243,11 +244,18 @@ def shading_normals(mesh, edges):
                 flat = sides[side][k]
                 out[k, end, side] = flat
                 if near:
-                    facing = [float(poly_normal[loop_poly[loop]] @ flat) for loop in near]
+                    facing = [abs(float(poly_normal[loop_poly[loop]] @ flat)) for loop in near]
                     best = near[int(np.argmax(facing))]
                     if max(facing) > 0.99:
-                        out[k, end, side] = corner[best] / max(np.linalg.norm(corner[best]), 1e-12)
+                        n = corner[best] / max(np.linalg.norm(corner[best]), 1e-12)
+                        out[k, end, side] = n if n @ flat >= 0.0 else -n
     return out
+
+
+def _winding_normal(points):
+    """The normal of a polygon (rows, in order) along its winding: Newell's
+    sum of the cross products of consecutive corners."""
+    return np.sum(np.cross(points, np.roll(points, -1, axis=0)), axis=0)
 
 
 def _slerp_sweep(n_a, n_b, u):
@@ -421,6 +429,12 @@ def bake_exact_fillets(obj, edges, shading, material_index):
             normals[loops] = _slerp_sweep(sa, sb, u)
         else:
             normals[loops] = g
+        # Cycles turns a face's shading normal with its geometric one when a
+        # ray meets its back, so the normals must agree with the face's
+        # winding: an inside-out solid's strips (the annotation's normals
+        # point out of the solid, its winding into it) take them reversed,
+        # as edgeflux's renderer turns the shading normals to its faces.
+        normals[loops] *= np.where(normals[loops] @ _winding_normal(pts) < 0.0, -1.0, 1.0)[:, None]
         set_count += len(loops)
     mesh.normals_split_custom_set([tuple(n) for n in normals])
     return set_count, moved, worst
