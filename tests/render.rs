@@ -369,6 +369,123 @@ fn nothing_in_view_is_a_warning() {
     let _ = CameraChoice::First;
 }
 
+/// The largest difference between two layers' pixels, as a fraction of
+/// the first layer's brightest pixel.
+fn largest_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
+    let peak = a.iter().flatten().fold(0.0f32, |m, &v| m.max(v.abs())) as f64;
+    assert!(peak > 0.0, "the layer is lit");
+    let diff = a
+        .iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .fold(0.0f32, |m, (x, y)| m.max((x - y).abs())) as f64;
+    diff / peak
+}
+
+/// A part wound inside out (as mirrored CAD parts and meshes with flipped
+/// faces come) is the same part: annotated, its ridges are convex and its
+/// cove concave with outward normals, and it renders as the part does.
+/// Likewise a part placed by a mirroring node (scale −1 along x) renders as
+/// the part mirrored in its data. The tolerance, 1e-6 of each layer's
+/// brightest pixel, is round-off: both pairs have the same triangles and
+/// edges in the world (the mirrored ones reached through other arithmetic).
+#[test]
+fn inside_out_and_mirrored_parts_render_as_the_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = RenderOptions {
+        width: 160,
+        height: 120,
+        quiet: true,
+        ..Default::default()
+    };
+    let scene = |name: &str| {
+        edgeflux::parts::comparison_scenes()
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .unwrap()
+            .1
+    };
+    let write = |spec: &edgeflux::parts::SceneSpec, name: &str| {
+        let path = dir.path().join(name);
+        edgeflux::parts::write_scene(spec, &path).unwrap();
+        edgeflux::load(&path, &ReadOptions::default()).unwrap()
+    };
+    let same = |what: &str, a: &edgeflux::render::Frame, b: &edgeflux::render::Frame| {
+        for (layer, x, y) in [
+            ("face", &a.face.radiance, &b.face.radiance),
+            ("edge", &a.edge.radiance, &b.edge.radiance),
+        ] {
+            let d = largest_difference(x, y);
+            println!("{what}: {layer} layers differ by {d:.2e} of the peak");
+            assert!(
+                d <= 1e-6,
+                "{what}: {layer} layers differ by {d:.2e} of the peak"
+            );
+        }
+    };
+
+    let bracket = scene("l_bracket_sun");
+    let mut inside_out = bracket.clone();
+    for t in inside_out.mesh.indices.chunks_mut(3) {
+        t.swap(1, 2);
+    }
+    for n in &mut inside_out.mesh.normals {
+        *n = -*n;
+    }
+    let (a, b) = (
+        write(&bracket, "bracket.glb"),
+        write(&inside_out, "inside_out.glb"),
+    );
+    let annotation = |loaded: &edgeflux::load::Loaded| {
+        let ann = edgeflux::annotate(loaded, &edgeflux::AnnotateOptions::default()).unwrap();
+        let c = ann.meshes[0].counts;
+        (c.convex, c.concave)
+    };
+    assert_eq!(annotation(&b), annotation(&a));
+    assert_eq!(
+        annotation(&a),
+        (17, 1),
+        "the bracket's 17 ridges and its cove"
+    );
+    same(
+        "inside out",
+        &render(&a, &options).unwrap(),
+        &render(&b, &options).unwrap(),
+    );
+
+    // The box mirrored by its node, against the box mirrored in its data
+    // (x → 1 − x, wound back outward): the same triangles in the world.
+    let cube = scene("cube_four_lights");
+    let mut by_data = cube.clone();
+    for p in &mut by_data.mesh.positions {
+        p.x = 1.0 - p.x;
+    }
+    for n in &mut by_data.mesh.normals {
+        n.x = -n.x;
+    }
+    for t in by_data.mesh.indices.chunks_mut(3) {
+        t.swap(1, 2);
+    }
+    let by_data = write(&by_data, "by_data.glb");
+    let mut by_node = write(&cube, "cube.glb");
+    let node = by_node
+        .document
+        .root
+        .nodes
+        .iter()
+        .position(|n| n.mesh.is_some())
+        .unwrap();
+    let node = &mut by_node.document.root.nodes[node];
+    assert!(node.translation.is_none() && node.scale.is_none());
+    node.translation = Some([1.0, 0.0, 0.0]);
+    node.scale = Some([-1.0, 1.0, 1.0]);
+    same(
+        "mirrored",
+        &render(&by_data, &options).unwrap(),
+        &render(&by_node, &options).unwrap(),
+    );
+}
+
 /// Render an annotated file at w × h, and its brute-force edge layer with
 /// `along` × `across` elements per pixel: with the corner patches and every
 /// pixel, or without them and the pixels away from corners.

@@ -163,8 +163,13 @@ struct ScreenTri {
     key: [f64; 3],
     inv_area: f64,
     id: u32,
-    /// Faces the camera (so a miss of it is worth refining).
+    /// Its wound normal faces the camera.
     front: bool,
+    /// It may show: it faces the camera by its solid's outward normal, or
+    /// it bounds no closed solid (a sheet is seen from either side). A
+    /// miss of such a triangle is worth refining; the back faces of a
+    /// closed solid are hidden by its front, whichever way it is wound.
+    may_show: bool,
     bbox: [i64; 4],
 }
 
@@ -301,10 +306,14 @@ fn screen_triangles(scene: &Scene, cull: bool) -> Vec<ScreenTri> {
     // plane, as a fan): no allocation per triangle.
     let build = |id: u32, c: [DVec3; 3], out: &mut [Option<ScreenTri>; 2]| {
         let corner = scene.positions[scene.triangles[id as usize][0] as usize].as_dvec3();
-        let front = scene.face_normals[id as usize]
+        let facing = scene.face_normals[id as usize]
             .as_dvec3()
-            .dot(cam.view_direction(corner))
-            > 0.0;
+            .dot(cam.view_direction(corner));
+        let front = facing > 0.0;
+        let may_show = scene
+            .solids
+            .outward_of(id as usize)
+            .is_none_or(|outward| outward * facing > 0.0);
         let mut xy = [[0.0; 2]; 3];
         let mut k = [0.0; 3];
         for i in 0..3 {
@@ -340,6 +349,7 @@ fn screen_triangles(scene: &Scene, cull: bool) -> Vec<ScreenTri> {
             inv_area: 1.0 / area.abs(),
             id,
             front,
+            may_show,
             bbox: [
                 x0.floor().max(0.0) as i64,
                 y0.floor().max(0.0) as i64,
@@ -1310,7 +1320,7 @@ fn raster_tile(
             let pixel = &samples[i * nn..(i + 1) * nn];
             candidates[i].iter().any(|&t| {
                 let st = &screen[t as usize];
-                st.front && !pixel.iter().any(|s| s.0 == st.id)
+                st.may_show && !pixel.iter().any(|s| s.0 == st.id)
             })
         })
         .collect();

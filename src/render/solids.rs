@@ -164,6 +164,16 @@ impl Solids {
         }
     }
 
+    /// +1 when scene triangle `t`'s (mirror-corrected) normal points out
+    /// of the closed solid it bounds, −1 when into it; `None` when it
+    /// bounds no closed solid (a sheet, seen from either side).
+    pub fn outward_of(&self, t: usize) -> Option<f64> {
+        match self.solid_of.get(t) {
+            Some(&s) if s != NONE => Some(self.outward[s as usize]),
+            _ => None,
+        }
+    }
+
     /// Per scene triangle: whether it is a back face of a closed solid
     /// that lies wholly beyond `camera`'s near plane, facing away from the
     /// camera by more than 1e-6 in cosine (a triangle seen edge-on is kept,
