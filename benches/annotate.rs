@@ -13,10 +13,9 @@ fn bench_annotate(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("temp dir");
     let mut group = c.benchmark_group("annotate_glb");
     group.sample_size(10);
-    let read = ReadOptions {
-        normals: false,
-        ..Default::default()
-    };
+    // As `edgeflux annotate` reads: with the normals, which keep
+    // smooth-shaded edges out of the features.
+    let read = ReadOptions::default();
     // An absolute radius: the relative default scales with the whole
     // assembly, which would clamp every fillet of its small parts.
     let options = AnnotateOptions {

@@ -38,6 +38,10 @@ pub struct AnnotateOptions {
     /// Weld tolerance in mesh units; `None` means
     /// [`weld::DEFAULT_RELATIVE_TOLERANCE`] × the mesh's bounding-box diagonal.
     pub weld: Option<f64>,
+    /// Respect the file's shading normals: an edge across which they are
+    /// shared (smooth-shaded) is no feature, whatever its angle. Default
+    /// true; it needs the normals loaded ([`crate::ReadOptions::normals`]).
+    pub use_normals: bool,
 }
 
 impl Default for AnnotateOptions {
@@ -46,6 +50,7 @@ impl Default for AnnotateOptions {
             angle_deg: 30.0,
             radius: RadiusSpec::Relative(DEFAULT_RELATIVE_RADIUS),
             weld: None,
+            use_normals: true,
         }
     }
 }
@@ -127,6 +132,9 @@ pub struct MeshAnnotation {
     pub triangles: usize,
     pub welded_vertices: usize,
     pub weld_tolerance: f64,
+    /// Whether the file's shading normals took part in finding the edges
+    /// (asked for, and present on every primitive of the mesh).
+    pub shading_normals: bool,
     /// The radius requested for edges without extras.
     pub default_radius: f64,
     pub counts: EdgeCounts,
@@ -252,9 +260,19 @@ pub fn annotate(loaded: &Loaded, options: &AnnotateOptions) -> Result<Annotation
             .map(|t| t.map(|v| welded.remap[v as usize]))
             .collect();
         let welded_vertices = welded.positions.len();
-        let detected = edges::detect(
+        let shading = mesh
+            .normals
+            .as_deref()
+            .filter(|_| options.use_normals)
+            .map(|normals| edges::CornerNormals {
+                triangles: &mesh.triangles,
+                normals,
+            });
+        let shading_normals = shading.is_some();
+        let detected = edges::detect_shaded(
             welded.positions,
             triangles,
+            shading,
             &DetectOptions {
                 angle_deg: options.angle_deg,
                 degenerate_height: tolerance,
@@ -313,6 +331,7 @@ pub fn annotate(loaded: &Loaded, options: &AnnotateOptions) -> Result<Annotation
             triangles: mesh.triangles.len(),
             welded_vertices,
             weld_tolerance: tolerance,
+            shading_normals,
             default_radius,
             counts: detected.counts,
             clamped,

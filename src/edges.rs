@@ -80,6 +80,9 @@ pub struct EdgeCounts {
     pub non_manifold: usize,
     /// Manifold edges below the angle threshold (including planar diagonals).
     pub smooth: usize,
+    /// Edges over the angle threshold whose two faces share the file's
+    /// shading normals at both ends: smooth-shaded, so not features.
+    pub smooth_shaded: usize,
     /// Triangles ignored because they are degenerate after welding.
     pub degenerate_triangles: usize,
     /// Feature edges whose faces disagree on orientation.
@@ -93,6 +96,7 @@ impl EdgeCounts {
         self.boundary += other.boundary;
         self.non_manifold += other.non_manifold;
         self.smooth += other.smooth;
+        self.smooth_shaded += other.smooth_shaded;
         self.degenerate_triangles += other.degenerate_triangles;
         self.inconsistent_winding += other.inconsistent_winding;
     }
@@ -258,13 +262,62 @@ fn outward_signs(
     outward
 }
 
+/// The file's shading normals at every triangle corner: `normals[v]` for
+/// corner v of `triangles` (the mesh's own vertex ids, before welding, in
+/// mesh triangle order).
+#[derive(Clone, Copy, Debug)]
+pub struct CornerNormals<'a> {
+    pub triangles: &'a [[u32; 3]],
+    pub normals: &'a [Vec3],
+}
+
+/// Two corner normals within this cosine (1°) are one shared normal: the
+/// file shades the surface smooth across the edge. Normals split at a crease
+/// differ by about its turning angle, above the feature threshold.
+const SHARED_NORMAL_COS: f32 = 0.999_847_7;
+
+impl CornerNormals<'_> {
+    /// Whether faces `fa` and `fb` share their shading normal at welded
+    /// vertex `v`, a corner of both (`welded` the two faces' welded
+    /// corners).
+    fn shared_at(&self, v: u32, (fa, ta): (usize, [u32; 3]), (fb, tb): (usize, [u32; 3])) -> bool {
+        let at = |f: usize, t: [u32; 3]| {
+            let k = t.iter().position(|&c| c == v)?;
+            let n = *self.normals.get(*self.triangles.get(f)?.get(k)? as usize)?;
+            n.try_normalize()
+        };
+        match (at(fa, ta), at(fb, tb)) {
+            (Some(a), Some(b)) => a.dot(b) >= SHARED_NORMAL_COS,
+            _ => false,
+        }
+    }
+}
+
+/// Detect the feature edges of a welded mesh by angle alone
+/// ([`detect_shaded`] without the file's normals).
+pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOptions) -> Detected {
+    detect_shaded(positions, triangles, None, options)
+}
+
 /// Detect the feature edges of a welded mesh.
+///
+/// An edge is a feature when the angle between its faces' normals exceeds
+/// the threshold, unless `shading` (the file's normals) shades the surface
+/// smooth across it: the two faces share their corner normals at both of
+/// its ends (a coarse tessellation of a smooth surface, which the file
+/// means to look smooth; counted as `smooth_shaded`). Without `shading`,
+/// by angle alone.
 ///
 /// `positions` are the welded positions and `triangles` index them (mesh
 /// triangle order). Triangles with a repeated vertex or below the
 /// degenerate height are left out of the topology. Runs in O(n log n) for n
 /// triangles (one sort of the 3n half-edges).
-pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOptions) -> Detected {
+pub fn detect_shaded(
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    shading: Option<CornerNormals>,
+    options: &DetectOptions,
+) -> Detected {
     let n = triangles.len();
     let mut counts = EdgeCounts::default();
     let pos = |i: u32| positions[i as usize].as_dvec3();
@@ -315,7 +368,13 @@ pub fn detect(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>, options: &DetectOp
                         nb = -nb;
                     }
                     let angle = na.dot(nb).clamp(-1.0, 1.0).acos();
-                    if angle > threshold {
+                    let smooth_shaded = angle > threshold
+                        && shading.is_some_and(|s| {
+                            [a0, a1].iter().all(|&v| s.shared_at(v, (fa, ta), (fb, tb)))
+                        });
+                    if smooth_shaded {
+                        counts.smooth_shaded += 1;
+                    } else if angle > threshold {
                         is_feature[fa][sa] = true;
                         is_feature[fb][sb] = true;
                         // Convexity: where does B's far corner lie relative to A's plane?
@@ -525,6 +584,42 @@ mod tests {
                 );
                 assert_eq!(g.3, w.3, "{name}");
             }
+        }
+    }
+
+    /// An octagonal prism whose walls share their normals (smooth-shaded, as
+    /// a CAD exporter writes a coarse cylinder), its caps split from them:
+    /// with the file's normals the eight 45° wall seams are no features and
+    /// the sixteen rims are; by angle alone all 24 are. Walls split at every
+    /// seam (flat-shaded facets) keep all 24 either way.
+    #[test]
+    fn shared_normals_keep_smooth_shaded_seams_out() {
+        let octagon = crate::parts::circle(glam::Vec2::ZERO, 1.0, 8);
+        for (smooth_deg, want) in [(60.0, (16, 8)), (30.0, (24, 0))] {
+            let part = crate::parts::extrude(&octagon, &[], 0.5, smooth_deg);
+            let welded = crate::weld::weld(&part.positions, 1e-6);
+            let original: Vec<[u32; 3]> =
+                part.indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect();
+            let tris: Vec<[u32; 3]> = original
+                .iter()
+                .map(|t| t.map(|v| welded.remap[v as usize]))
+                .collect();
+            let shading = CornerNormals {
+                triangles: &original,
+                normals: &part.normals,
+            };
+            let options = DetectOptions::default();
+            let d = detect_shaded(
+                welded.positions.clone(),
+                tris.clone(),
+                Some(shading),
+                &options,
+            );
+            let got = (d.counts.convex, d.counts.smooth_shaded);
+            assert_eq!(got, want, "walls smooth below {smooth_deg}°");
+            assert_eq!(d.edges.len(), want.0);
+            let d = detect(welded.positions, tris, &options);
+            assert_eq!((d.counts.convex, d.counts.smooth_shaded), (24, 0));
         }
     }
 

@@ -7,13 +7,16 @@ use crate::error::Result;
 use crate::load::Loaded;
 use crate::stored::read_stored;
 
-/// Edge totals by kind. Scripts rely on these four names.
+/// Edge totals by kind. Scripts rely on the first four names.
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq, Eq)]
 pub struct EdgeTotals {
     pub convex: usize,
     pub concave: usize,
     pub boundary: usize,
     pub non_manifold: usize,
+    /// Edges over the angle that the file's normals shade smooth: not
+    /// features (0 in files annotated before it was counted).
+    pub smooth_shaded: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -83,6 +86,7 @@ pub fn inspect(loaded: &Loaded) -> Result<Report> {
                             concave: s.count("concave"),
                             boundary: s.count("boundary"),
                             non_manifold: s.count("non_manifold"),
+                            smooth_shaded: s.count("smooth_shaded"),
                         },
                         RadiusSummary::new(radius_stats(radii.into_iter()), s.count("clamped")),
                     )
@@ -116,6 +120,7 @@ pub fn inspect(loaded: &Loaded) -> Result<Report> {
                     concave: m.counts.concave,
                     boundary: m.counts.boundary,
                     non_manifold: m.counts.non_manifold,
+                    smooth_shaded: m.counts.smooth_shaded,
                 },
                 radius: RadiusSummary::new(m.radius_stats(), m.clamped),
             });
@@ -127,6 +132,7 @@ pub fn inspect(loaded: &Loaded) -> Result<Report> {
         edges.concave += m.edges.concave;
         edges.boundary += m.edges.boundary;
         edges.non_manifold += m.edges.non_manifold;
+        edges.smooth_shaded += m.edges.smooth_shaded;
     }
     Ok(Report {
         file: doc.file.display().to_string(),
@@ -149,13 +155,14 @@ pub fn format_report(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "  {} mesh(es), {} triangles; edges: {} convex, {} concave, {} boundary, {} non-manifold",
+        "  {} mesh(es), {} triangles; edges: {} convex, {} concave, {} boundary, {} non-manifold, {} smooth-shaded (not features)",
         r.meshes.len(),
         r.triangles,
         r.edges.convex,
         r.edges.concave,
         r.edges.boundary,
-        r.edges.non_manifold
+        r.edges.non_manifold,
+        r.edges.smooth_shaded
     );
     let _ = writeln!(
         s,

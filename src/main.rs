@@ -276,6 +276,12 @@ struct AnnotateArgs {
     /// use 30).
     #[arg(long, default_value_t = 30.0, value_name = "DEG")]
     angle: f64,
+    /// Find sharp edges by angle alone. By default an edge across which the
+    /// file's normals are shared (smooth-shaded: a coarse tessellation of a
+    /// curved surface) is no feature, whatever its angle; a crease is where
+    /// the normals split.
+    #[arg(long)]
+    ignore_normals: bool,
     /// Fillet radius in mesh units.
     #[arg(long, value_name = "LEN", conflicts_with = "radius_rel")]
     radius: Option<f64>,
@@ -307,6 +313,7 @@ fn annotate_options(a: &AnnotateArgs) -> AnnotateOptions {
             (None, None) => RadiusSpec::Relative(DEFAULT_RELATIVE_RADIUS),
         },
         weld: a.weld,
+        use_normals: !a.ignore_normals,
     }
 }
 
@@ -324,7 +331,7 @@ fn run_annotate(a: &AnnotateArgs) -> Result<(), Error> {
         &output,
         &ReadOptions {
             allow_outside_dir: a.read.allow_outside,
-            normals: false,
+            normals: !a.ignore_normals,
         },
         &annotate_options(a),
         &WriteOptions {
@@ -336,13 +343,14 @@ fn run_annotate(a: &AnnotateArgs) -> Result<(), Error> {
         let c = summary.annotation.counts();
         let tris: usize = summary.annotation.meshes.iter().map(|m| m.triangles).sum();
         println!(
-            "{}: {} mesh(es), {tris} triangles: {} convex, {} concave feature edges ({} boundary, {} non-manifold skipped), {} radii clamped; {:.2} s",
+            "{}: {} mesh(es), {tris} triangles: {} convex, {} concave feature edges ({} boundary, {} non-manifold skipped; {} smooth-shaded kept smooth), {} radii clamped; {:.2} s",
             output.display(),
             summary.annotation.meshes.len(),
             c.convex,
             c.concave,
             c.boundary,
             c.non_manifold,
+            c.smooth_shaded,
             summary.annotation.clamped(),
             started.elapsed().as_secs_f64()
         );
@@ -355,7 +363,8 @@ fn run_inspect(file: &Path, json: bool, read: &ReadArgs) -> Result<(), Error> {
         file,
         &ReadOptions {
             allow_outside_dir: read.allow_outside,
-            normals: false,
+            // An unannotated file's edges are found as `annotate` would.
+            normals: true,
         },
     )?;
     let report = edgeflux::inspect::inspect(&loaded)?;

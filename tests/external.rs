@@ -38,10 +38,12 @@ fn blender_sharp(python: &PathBuf, files: &[PathBuf], angle: f64) -> Value {
     serde_json::from_str(line).expect("JSON from sharp_edges.py")
 }
 
-/// On every fixture, our feature edges equal what Blender's
-/// `edges_select_sharp` selects at the same angle after merging by
-/// distance, and BMesh's convexity agrees with ours. Exact: counts are
-/// integers and the fixtures have no edge near the threshold.
+/// On every fixture, our feature edges by angle alone (`--ignore-normals`)
+/// equal what Blender's `edges_select_sharp` selects at the same angle after
+/// merging by distance, and BMesh's convexity agrees with ours. Exact:
+/// counts are integers and the fixtures have no edge near the threshold.
+/// By default, with the file's normals, those edges are the features and
+/// the smooth-shaded ones together.
 #[test]
 fn feature_edges_agree_with_blender() {
     let Some(python) = bpy_python() else {
@@ -57,18 +59,28 @@ fn feature_edges_agree_with_blender() {
                 "{}.glb",
                 file.file_stem().unwrap().to_str().unwrap()
             ));
+            let angle_arg = angle.to_string();
+            run_ok(&[&"annotate", file, &"-o", &out, &"--angle", &angle_arg]);
+            let e = &inspect(&out)["edges"];
+            let with_normals = ["convex", "concave", "smooth_shaded"]
+                .map(|k| e[k].as_u64().unwrap())
+                .iter()
+                .sum::<u64>();
             run_ok(&[
                 &"annotate",
                 file,
                 &"-o",
                 &out,
                 &"--angle",
-                &angle.to_string(),
+                &angle_arg,
+                &"--ignore-normals",
             ]);
             let ours = inspect(&out);
             let theirs = &blender[file.to_str().unwrap()];
             let e = &ours["edges"];
             let sharp = e["convex"].as_u64().unwrap() + e["concave"].as_u64().unwrap();
+            assert_eq!(e["smooth_shaded"], 0, "{}", file.display());
+            assert_eq!(sharp, with_normals, "{} at {angle}°", file.display());
             assert_eq!(
                 sharp,
                 theirs["sharp"].as_u64().unwrap(),

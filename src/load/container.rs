@@ -32,8 +32,9 @@ pub enum BufferSource {
 /// Options for reading a file.
 #[derive(Clone, Debug)]
 pub struct ReadOptions {
-    /// Decode per-vertex normals (the renderer needs them; annotation does
-    /// not). Default true.
+    /// Decode per-vertex normals (the renderer shades with them; annotation
+    /// keeps smooth-shaded edges out of the features with them). Default
+    /// true.
     pub normals: bool,
     /// Allow buffer URIs that point outside the input's directory (absolute
     /// paths or `..` that escapes it). Refused by default, because a file

@@ -498,6 +498,7 @@ fn mesh_record(
         "settings": {
             "angle_deg": options.angle_deg,
             "weld_tolerance": m.weld_tolerance,
+            "shading_normals": m.shading_normals,
             "default_radius": m.default_radius,
             "radius": radius_mode,
         },
@@ -510,6 +511,7 @@ fn mesh_record(
             "clamped": m.clamped,
             "degenerate_triangles": m.counts.degenerate_triangles,
             "inconsistent_winding": m.counts.inconsistent_winding,
+            "smooth_shaded": m.counts.smooth_shaded,
         },
         "radius_stats": { "min": stats.min, "max": stats.max, "mean": stats.mean },
         "accessors": accessors,
