@@ -582,6 +582,70 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
     }
 }
 
+/// A tessellated round edge is a run of short straight fillets turning by
+/// a few degrees at each vertex; they meet on the mitre planes that bisect
+/// the turns (`edge_pass::splat::mitres_at`), as the Bevel modifier's do.
+/// A 24-sided prism's two rims (15° turns; its side seams, at 15°, are no
+/// features) against the brute-force integral over the same mitred
+/// fillets (each element kept on its side of the planes), on every pixel:
+/// fillets of 1 and 4 px, with the tolerances of
+/// `edge_layer_matches_a_brute_force_surface_integral` (flux 0.1%, RMSE
+/// 1%). Cut square at each vertex instead, the 4 px rims left wedges
+/// uncovered on the outer side of each turn and covered them twice on the
+/// inner side.
+#[test]
+fn mitred_rims_match_a_brute_force_surface_integral() {
+    use edgeflux::parts::{circle, extrude, write_scene, SceneSpec};
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (320usize, 240usize);
+    for r_px in [1.0f64, 4.0] {
+        let mut spec = SceneSpec::new(
+            "prism24",
+            extrude(&circle(glam::Vec2::ZERO, 0.5, 24), &[], 0.4, 0.0),
+        );
+        spec.roughness = 0.35;
+        spec.view_direction = glam::Vec3::new(0.6, 0.5, 1.0);
+        let (lo, hi) = edgeflux::weld::bounds(&spec.mesh.positions).unwrap();
+        let distance = (hi - lo).length() as f64 / 2.0 / (spec.yfov as f64 / 2.0).sin() * 1.05;
+        let pixel = 2.0 * distance * (spec.yfov as f64 / 2.0).tan() / h as f64;
+        spec.node_extras = Some(serde_json::json!({ "edgeflux_radius": r_px * pixel }));
+        let raw = dir.path().join("prism24.glb");
+        write_scene(&spec, &raw).unwrap();
+        let annotated = dir.path().join("prism24.annotated.glb");
+        edgeflux::annotate_file(
+            &raw,
+            &annotated,
+            &ReadOptions::default(),
+            &Default::default(),
+            &Default::default(),
+        )
+        .unwrap();
+        let (frame, truth, _) = render_with_brute_force(&annotated, w, h, 40.0, 100.0, true);
+        assert_eq!(frame.summary.edges, 48, "the two rims' 48 edges, no seams");
+        let ours: Vec<f64> = frame
+            .edge
+            .radiance
+            .iter()
+            .map(|p| (p[0] + p[1] + p[2]) as f64)
+            .collect();
+        let peak = truth.iter().cloned().fold(0.0, f64::max);
+        let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
+        for i in 0..w * h {
+            so += ours[i];
+            st += truth[i];
+            if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
+                se += (ours[i] - truth[i]).powi(2);
+                n += 1;
+            }
+        }
+        let flux = so / st - 1.0;
+        let rmse = (se / n as f64).sqrt() / (st / n as f64);
+        eprintln!("{r_px} px rims: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
+        assert!(flux.abs() < 0.001, "{r_px} px: flux {flux}");
+        assert!(rmse < 0.01, "{r_px} px: relative RMSE {rmse}");
+    }
+}
+
 /// Radius and turning-angle sweep of the edge pass against the brute-force
 /// integral over exact circular fillets (as
 /// `edge_layer_matches_a_brute_force_surface_integral`): prisms whose side

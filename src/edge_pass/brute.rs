@@ -18,7 +18,8 @@ use glam::DVec3;
 /// fillet's screen width r θ (at least 4 each way).
 pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> Vec<f64> {
     let untrimmed = vec![[0.0; 2]; scene.edges.len()];
-    fillets_image(scene, model, along, across, &untrimmed)
+    let square = vec![[None; 2]; scene.edges.len()];
+    fillets_image(scene, model, along, across, &untrimmed, &square)
 }
 
 /// [`specular_image`] with the fillets cut back as the edge pass cuts them
@@ -33,8 +34,12 @@ pub fn specular_image_with_corners(
     along: f64,
     across: f64,
 ) -> Vec<f64> {
-    let (trims, corners) = super::splat::trims_and_corners(&scene.edges, scene.extent);
-    let mut img = fillets_image(scene, model, along, across, &trims);
+    let super::splat::EdgeEnds {
+        trims,
+        mitres,
+        corners,
+    } = super::splat::trims_and_corners(&scene.edges, scene.extent);
+    let mut img = fillets_image(scene, model, along, across, &trims, &mitres);
     let cam = &scene.camera;
     let w = cam.width;
     for c in &corners {
@@ -84,19 +89,22 @@ pub fn specular_image_with_corners(
 }
 
 /// The fillets' grey specular flux per pixel, each fillet cut back by
-/// `trims` (world units at P0 and P1) from its edge's ends.
+/// `trims` (world units at P0 and P1) from its edge's ends, or where an end
+/// has a mitre plane (normal m at vertex V), running to it: elements with
+/// (X − V)·m > 0 are left out.
 fn fillets_image(
     scene: &Scene,
     model: Model,
     along: f64,
     across: f64,
     trims: &[[f64; 2]],
+    mitres: &[[Option<super::splat::Mitre>; 2]],
 ) -> Vec<f64> {
     let cam = &scene.camera;
     let (w, h) = (cam.width, cam.height);
     let mut img = vec![0.0f64; w * h];
     let mut pieces = Vec::new();
-    for (e, trim) in scene.edges.iter().zip(trims) {
+    for ((e, trim), mitre) in scene.edges.iter().zip(trims).zip(mitres) {
         let material = scene.materials[e.material as usize];
         let (phi0, phi1) = (e.phi[0], e.phi[1]);
         let half = 0.5 * (phi1 - phi0);
@@ -114,10 +122,25 @@ fn fillets_image(
             _ => r_px,
         };
         let len = axis.length();
-        let (t_lo, t_hi) = (trim[0] / len, 1.0 - trim[1] / len);
+        let (mut t_lo, mut t_hi) = (trim[0] / len, 1.0 - trim[1] / len);
         if len <= 0.0 || t_hi <= t_lo {
             continue;
         }
+        // A mitred end reaches past the vertex by at most the fillet's
+        // reach from the sharp edge (its points lie within r / cos(θ/2) + r
+        // of it) over the cosine of the half turn, at most 10°.
+        let reach = 1.5 * (e.radius / half.cos() + e.radius) / len;
+        if mitre[0].is_some() {
+            t_lo -= reach;
+        }
+        if mitre[1].is_some() {
+            t_hi += reach;
+        }
+        let kept = |x: DVec3| {
+            [(e.p0, mitre[0]), (e.p1, mitre[1])]
+                .iter()
+                .all(|&(v, m)| m.is_none_or(|m| (x - v).dot(m.normal) <= 0.0))
+        };
         let len_px = len_px * (t_hi - t_lo);
         let nt = ((len_px * along).ceil() as usize).max(4);
         let nphi = ((r_px * (phi1 - phi0) * across).ceil() as usize).max(4);
@@ -130,6 +153,9 @@ fn fillets_image(
                 let g = normal(phi);
                 let x =
                     e.p0 + axis * t - sign * bis * (e.radius / half.cos()) + sign * e.radius * g;
+                if !kept(x) {
+                    continue;
+                }
                 // The shading normal: the same fraction of the turn from the
                 // faces' shading normals at t (equal to g between flat faces).
                 let n = shading_sweep(e, t, (phi - phi0) / (phi1 - phi0)).unwrap_or(g);

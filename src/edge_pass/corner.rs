@@ -359,7 +359,7 @@ pub(super) fn draw_corner(
         let Some(at) = cam.project(centre + r * n) else {
             continue;
         };
-        if !visible_beside_remembering(scene, faces, &own, corner.vertex, at, &last_judged) {
+        if !visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged) {
             continue;
         }
         let corners = t.map(|p| screen(centre + r * p.normalize()));
@@ -402,8 +402,15 @@ pub(super) fn draw_corner(
                 let Some(at) = cam.project(at_uv(u + 0.5 * du, v + 0.5 * du)) else {
                     continue;
                 };
-                if !visible_beside_remembering(scene, faces, &own, corner.vertex, at, &last_judged)
-                {
+                if !visible_beside_remembering(
+                    scene,
+                    faces,
+                    &own,
+                    &[],
+                    corner.vertex,
+                    at,
+                    &last_judged,
+                ) {
                     continue;
                 }
                 let cell = [(u, v), (u + du, v), (u + du, v + du), (u, v + du)]

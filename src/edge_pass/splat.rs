@@ -322,6 +322,66 @@ fn trims_at(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// Where a fillet meets the one that continues it at a vertex: the normal
+/// m of the mitre plane through the vertex, pointing out of the edge, per
+/// end (P0, P1). An end that is cut back (`trims`, another fillet or a
+/// corner patch there) or that no edge continues, or more than one, has
+/// none. A tessellated curved edge (a hole's rim, a glyph's outline) is a
+/// run of short straight fillets turning by a few degrees at each vertex;
+/// each cut square to its own edge, they left a wedge uncovered on the
+/// outer side of the turn and covered one twice on the inner side. Cut on
+/// the plane that bisects the turn, m = (d_out + d_on) / |d_out + d_on|
+/// with d_out the edge's direction out through the vertex and d_on the
+/// next edge's away from it, the two meet along it, as the Bevel
+/// modifier's mitres do; the points X of the fillet and of its face strips
+/// kept are those with (X − V)·m ≤ 0.
+pub fn mitres_at(
+    edges: &[WorldEdge],
+    by_vertex: &EndsByVertex,
+    trims: &[[f64; 2]],
+) -> Vec<[Option<Mitre>; 2]> {
+    let EndsByVertex { ends, run_of, .. } = by_vertex;
+    edges
+        .par_iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let mut out = [None; 2];
+            for (end, (p, other_end)) in [(e.p0, e.p1), (e.p1, e.p0)].into_iter().enumerate() {
+                let Some(d_out) = (p - other_end).try_normalize() else {
+                    continue;
+                };
+                if trims[i][end] > 0.0 {
+                    continue;
+                }
+                let (lo, hi) = run_of[2 * i + end];
+                let mut continuing = ends[lo as usize..hi as usize].iter().filter_map(|&id| {
+                    let (j, jend) = (id as usize / 2, id % 2);
+                    let f = &edges[j];
+                    let far = if jend == 0 { f.p1 } else { f.p0 };
+                    let d_on = (far - p).try_normalize()?;
+                    (j != i && d_out.dot(d_on) > COLLINEAR_COS).then_some((d_on, f.faces))
+                });
+                if let (Some((d_on, next_faces)), None) = (continuing.next(), continuing.next()) {
+                    out[end] = (d_out + d_on)
+                        .try_normalize()
+                        .map(|normal| Mitre { normal, next_faces });
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// A mitred end of a fillet ([`mitres_at`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Mitre {
+    /// The mitre plane's unit normal, out of the edge; the plane passes
+    /// through the end's vertex.
+    pub normal: DVec3,
+    /// The continuing edge's two faces.
+    pub next_faces: [u32; 2],
+}
+
 /// Pieces of the screen segment a→b inside each pixel: (pixel, length).
 ///
 /// The segment's parameters where it crosses pixel lines (integers
@@ -439,7 +499,8 @@ pub(super) const NOT_SEEN: (u32, bool) = (u32::MAX, false);
 /// visible in the face pass's buffers, beside its own faces `own`
 /// (triangle id, plane normal; every plane passes through `anchor`): the
 /// blend is hidden only when the nearest sample sees a surface that is
-/// neither of them nor coplanar with one (seen from its front) and lies
+/// neither of them nor coplanar with one (seen from its front) nor one of
+/// the triangles `beside` (which the bevel cuts away there too) and lies
 /// nearer than the point. `last` remembers the last triangle whose
 /// coplanarity with the own faces was judged, and the verdict (start it
 /// at [`NOT_SEEN`]): the points of one blend, a fraction of a face sample
@@ -449,6 +510,7 @@ pub(super) fn visible_beside_remembering(
     scene: &Scene,
     faces: &FaceBuffers,
     own: &[(u32, DVec3)],
+    beside: &[u32],
     anchor: DVec3,
     at: (f64, f64, f64),
     last: &Cell<(u32, bool)>,
@@ -458,7 +520,7 @@ pub(super) fn visible_beside_remembering(
         return false;
     }
     let (tri, seen) = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
-    if tri == u32::MAX || own.iter().any(|&(t, _)| t == tri) {
+    if tri == u32::MAX || own.iter().any(|&(t, _)| t == tri) || beside.contains(&tri) {
         return true;
     }
     let seen = seen as f64;
@@ -516,6 +578,8 @@ pub(super) fn face_b_normal(e: &WorldEdge) -> DVec3 {
 /// begins in [`DrawScratch::seen`].
 struct Step {
     t: f64,
+    /// The first and the last step: their outer ends may be mitred.
+    at_end: [bool; 2],
     view: DVec3,
     c_mid: DVec3,
     n_s: [f64; 2],
@@ -546,14 +610,15 @@ pub(super) struct DrawScratch<'a> {
     lit: Vec<&'a Light>,
 }
 
-/// Draw one edge: its splats, in a deterministic order.
+/// Draw one edge: its splats, in a deterministic order. Its fillet is cut
+/// back by `trim` at P0 and P1 (world units), or ends on `mitre`'s plane.
 fn draw_edge<'a>(
     scene: &'a Scene,
     bvh: &Bvh,
     faces: &FaceBuffers,
     prepared: &[Prepared],
     e: &WorldEdge,
-    trim: [f64; 2],
+    (trim, mitre): ([f64; 2], [Option<Mitre>; 2]),
     scratch: &mut DrawScratch<'a>,
 ) -> Vec<Splat> {
     let DrawScratch {
@@ -575,8 +640,31 @@ fn draw_edge<'a>(
     // Whether the fillet point at screen (sx, sy) and camera depth `depth`
     // is visible in the face pass's buffers (its own faces found once).
     let (own, last_judged) = (own_faces(e), Cell::new(NOT_SEEN));
-    let visible = |sx: f64, sy: f64, depth: f64| {
-        visible_beside_remembering(scene, faces, &own, e.p0, (sx, sy, depth), &last_judged)
+    // Near a mitred end, the continuing fillet's faces are cut away by its
+    // own fillet: within twice the fillet's reach from the sharp edge of
+    // the vertex they hide no point of this one (at a turn, the fillet's
+    // last points lie behind the next edge's face, which the real bevel
+    // has rounded off).
+    let beside = mitre.map(|m| m.map(|m| m.next_faces));
+    let reach = 2.0 * (e.radius / (0.5 * (e.phi[1] - e.phi[0])).cos().max(1e-6) + e.radius);
+    let visible = |sx: f64, sy: f64, depth: f64, t: f64| {
+        let len = (e.p1 - e.p0).length();
+        let near = |end: usize| {
+            let from_end = if end == 0 { t } else { 1.0 - t };
+            beside[end].filter(|_| from_end * len <= reach)
+        };
+        let none = [u32::MAX; 2];
+        let (a, b) = (near(0).unwrap_or(none), near(1).unwrap_or(none));
+        let ids = [a[0], a[1], b[0], b[1]];
+        visible_beside_remembering(
+            scene,
+            faces,
+            &own,
+            &ids,
+            e.p0,
+            (sx, sy, depth),
+            &last_judged,
+        )
     };
     let mut out = EdgeSplats::new();
     let axis = e.p1 - e.p0;
@@ -684,6 +772,36 @@ fn draw_edge<'a>(
     };
     let material = &prepared[e.material as usize];
     let dt = (tb - ta) / steps as f64;
+    // The mitred ends ([`mitres_at`]), where the line was not clipped at
+    // the near plane: the line of points offset by `off` from the sharp
+    // edge runs from its meeting with the mitre plane at P0 to its meeting
+    // with the one at P1 (past the vertex on the outer side of a turn,
+    // short of it on the inner side), or from ta to tb at a square end.
+    let mitre_plane = [
+        mitre[0].filter(|_| ta == t_lo).map(|m| (e.p0, m.normal)),
+        mitre[1].filter(|_| tb == t_hi).map(|m| (e.p1, m.normal)),
+    ];
+    let mitred = |end: usize, square: f64, off: DVec3| match mitre_plane[end] {
+        Some((v, m)) if axis.dot(m).abs() > 1e-9 * len => (v - e.p0 - off).dot(m) / axis.dot(m),
+        _ => square,
+    };
+    // A step's span of t for the line of points offset by `off`: its own
+    // [t − dt/2, t + dt/2] within the line's run, the first and last steps
+    // reaching to the run's ends. A step wholly past a mitre plane spans
+    // one point (where a band's other line still runs, the band is a
+    // triangle: the mitre's cut across the slice).
+    let span = |st: &Step, off: DVec3| {
+        let (t0, t1) = (st.t - 0.5 * dt, st.t + 0.5 * dt);
+        let (run0, run1) = (mitred(0, ta, off), mitred(1, tb, off));
+        let start = if st.at_end[0] { run0 } else { t0.max(run0) };
+        let end = if st.at_end[1] { run1 } else { t1.min(run1) };
+        if end > start {
+            (start, end)
+        } else {
+            let at = start.clamp(t0, t1);
+            (at, at)
+        }
+    };
     let eps = 1e-6 * scene.extent;
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
@@ -699,6 +817,7 @@ fn draw_edge<'a>(
         w: e.w,
         phi: [phi0, phi1],
     };
+    let face_b = normal(phi1);
     let mut lighting_at = |t: f64, need: &[bool], out: &mut [SliceLight]| {
         out.fill(SliceLight::default());
         let mid = point(phi0 + half, t);
@@ -717,13 +836,31 @@ fn draw_edge<'a>(
             let phi_h =
                 phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
             let phi_s = phi_h.clamp(a, b);
-            let origin = point(phi_s, t) + normal(phi_s) * eps;
+            // A convex fillet lies inside the sharp solid, in the wedge
+            // that the bevel cuts away between face A's and face B's
+            // planes: the ray leaves that wedge through one of them, and
+            // what it meets before (the faces' own neighbours, the next
+            // facet of a tessellated rim) is no longer there. It starts
+            // where it leaves.
+            let fillet_point = point(phi_s, t);
+            let l = inc.to_light;
+            let inside = if e.concave {
+                0.0
+            } else {
+                [e.u, face_b]
+                    .iter()
+                    .filter(|n| n.dot(l) > 0.0)
+                    .map(|n| ((e.p0 - fillet_point).dot(*n) / n.dot(l)).max(0.0))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let inside = if inside.is_finite() { inside } else { 0.0 };
+            let origin = fillet_point + normal(phi_s) * eps + l * inside;
             let reach = if inc.distance.is_finite() {
-                inc.distance - 2.0 * eps
+                inc.distance - inside - 2.0 * eps
             } else {
                 f64::INFINITY
             };
-            if !bvh.occluded(origin, inc.to_light, reach, &e.faces) {
+            if reach <= 0.0 || !bvh.occluded(origin, l, reach, &e.faces) {
                 lit.push(light);
             }
         }
@@ -874,10 +1011,11 @@ fn draw_edge<'a>(
         let first = seen.len();
         seen.extend((0..slices * CELLS).map(|c| {
             cam.project(at(cell_normal(c), t))
-                .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
+                .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth, t))
         }));
         step_list.push(Step {
             t,
+            at_end: [j == 0, j + 1 == steps],
             view,
             c_mid,
             n_s: [-jt[1] / jt_len, jt[0] / jt_len],
@@ -983,7 +1121,6 @@ fn draw_edge<'a>(
             (Some(l0), Some(l1)) => Some((l0, l1)),
             _ => None,
         };
-        let (t_start, t_end) = (t - 0.5 * dt, t + 0.5 * dt);
         for (s, (l0, l1)) in (0..slices)
             .filter(|&s| slice_seen(st, s))
             .filter_map(|s| lights.map(|l| (s, l)))
@@ -1038,8 +1175,9 @@ fn draw_edge<'a>(
             let mut bound_line = |i: usize| {
                 *bound_ends[i].get_or_insert_with(|| {
                     let n = bound_frame(i).0;
-                    cam.project(at(n, t_start))
-                        .zip(cam.project(at(n, t_end)))
+                    let (t0, t1) = span(st, centre_offset + sign * e.radius * n);
+                    cam.project(at(n, t0))
+                        .zip(cam.project(at(n, t1)))
                         .map(|(a, b)| ([a.0, a.1], [b.0, b.1]))
                 })
             };
@@ -1103,15 +1241,16 @@ fn draw_edge<'a>(
             let line = |k: usize| {
                 let along = strip * k as f64 / parts as f64;
                 let at = |tt: f64| e.p0 + axis * tt + into * along;
-                cam.project(at(t_start))
-                    .zip(cam.project(at(t_end)))
+                let (t0, t1) = span(st, into * along);
+                cam.project(at(t0))
+                    .zip(cam.project(at(t1)))
                     .map(|(a, b)| ([a.0, a.1], [b.0, b.1]))
             };
             let cut = width_px / parts as f64;
             let seen = |k: usize| {
                 let centre = e.p0 + axis * t + into * (strip * (k as f64 + 0.5) / parts as f64);
                 cam.project(centre)
-                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth))
+                    .is_some_and(|(sx, sy, depth)| visible(sx, sy, depth, t))
             };
             // Each run of seen parts [first, k): drawn when it ends.
             let mut run_from = None;
@@ -1140,10 +1279,7 @@ fn draw_edge<'a>(
 /// How far the edge pass cuts each fillet back at its ends, and the corner
 /// patches: [`trims`], except where a patch joins a fillet, which then ends
 /// where the patch begins.
-pub fn trims_and_corners(
-    edges: &[WorldEdge],
-    extent: f64,
-) -> (Vec<[f64; 2]>, Vec<super::corner::Corner>) {
+pub fn trims_and_corners(edges: &[WorldEdge], extent: f64) -> EdgeEnds {
     let ends = ends_by_vertex(edges, extent);
     let mut trims = trims_at(edges, &ends);
     let corners = super::corner::find_corners(edges, &ends);
@@ -1152,7 +1288,23 @@ pub fn trims_and_corners(
             trims[i][end] = foot;
         }
     }
-    (trims, corners)
+    let mitres = mitres_at(edges, &ends, &trims);
+    EdgeEnds {
+        trims,
+        mitres,
+        corners,
+    }
+}
+
+/// How the fillets end at their vertices.
+pub struct EdgeEnds {
+    /// Per edge, how far its fillet is cut back at P0 and P1 (world units).
+    pub trims: Vec<[f64; 2]>,
+    /// Per edge, the mitre plane's normal at P0 and P1 where the next
+    /// fillet continues it ([`mitres_at`]).
+    pub mitres: Vec<[Option<Mitre>; 2]>,
+    /// The corner patches.
+    pub corners: Vec<super::corner::Corner>,
 }
 
 /// Render the edge layer.
@@ -1164,14 +1316,18 @@ pub fn render_edges(
     progress: &indicatif::ProgressBar,
 ) -> EdgeBuffers {
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let (trims, corners) = trims_and_corners(&scene.edges, scene.extent);
+    let EdgeEnds {
+        trims,
+        mitres,
+        corners,
+    } = trims_and_corners(&scene.edges, scene.extent);
     progress.set_length(scene.edges.len() as u64);
     let per_edge: Vec<Vec<Splat>> = scene
         .edges
         .par_iter()
-        .zip(trims.par_iter())
-        .map_init(DrawScratch::default, |scratch, (e, &trim)| {
-            let s = draw_edge(scene, bvh, faces, prepared, e, trim, scratch);
+        .zip(trims.par_iter().zip(mitres.par_iter()))
+        .map_init(DrawScratch::default, |scratch, (e, (&trim, &mitre))| {
+            let s = draw_edge(scene, bvh, faces, prepared, e, (trim, mitre), scratch);
             progress.inc(1);
             s
         })
@@ -1296,9 +1452,11 @@ mod tests {
                         depth * (0.98 + 0.04 * rng.unit()),
                     );
                     let fresh = Cell::new(NOT_SEEN);
-                    let plain = visible_beside_remembering(&scene, &faces, &own, e.p0, at, &fresh);
+                    let plain =
+                        visible_beside_remembering(&scene, &faces, &own, &[], e.p0, at, &fresh);
                     let before = last.get();
-                    let kept = visible_beside_remembering(&scene, &faces, &own, e.p0, at, &last);
+                    let kept =
+                        visible_beside_remembering(&scene, &faces, &own, &[], e.p0, at, &last);
                     assert_eq!(plain, kept, "{name}: edge {} at {at:?}", e.id);
                     total += 1;
                     hidden += usize::from(!plain);
