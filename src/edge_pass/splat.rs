@@ -647,11 +647,12 @@ fn draw_edge<'a>(
     // has rounded off).
     let beside = mitre.map(|m| m.map(|m| m.next_faces));
     let reach = 2.0 * (e.radius / (0.5 * (e.phi[1] - e.phi[0])).cos().max(1e-6) + e.radius);
+    // (In units of t: the edge's length.)
+    let reach = reach / (e.p1 - e.p0).length().max(1e-300);
     let visible = |sx: f64, sy: f64, depth: f64, t: f64| {
-        let len = (e.p1 - e.p0).length();
         let near = |end: usize| {
             let from_end = if end == 0 { t } else { 1.0 - t };
-            beside[end].filter(|_| from_end * len <= reach)
+            beside[end].filter(|_| from_end <= reach)
         };
         let none = [u32::MAX; 2];
         let (a, b) = (near(0).unwrap_or(none), near(1).unwrap_or(none));
