@@ -486,6 +486,68 @@ fn inside_out_and_mirrored_parts_render_as_the_part() {
     );
 }
 
+/// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
+/// against `truth` over the pixels `keep` holds (the RMSE over those where
+/// either is above 1e-3 of the truth's peak), and that pixel count.
+fn flux_and_rmse(ours: &[f64], truth: &[f64], keep: &[bool]) -> (f64, f64, usize) {
+    let peak = truth.iter().cloned().fold(0.0, f64::max);
+    let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
+    for i in (0..truth.len()).filter(|&i| keep[i]) {
+        so += ours[i];
+        st += truth[i];
+        if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
+            se += (ours[i] - truth[i]).powi(2);
+            n += 1;
+        }
+    }
+    (so / st - 1.0, (se / n as f64).sqrt() / (st / n as f64), n)
+}
+
+/// The edge layer's grey (R + G + B) radiance per pixel.
+fn grey_edges(frame: &edgeflux::render::Frame) -> Vec<f64> {
+    frame
+        .edge
+        .radiance
+        .iter()
+        .map(|p| (p[0] + p[1] + p[2]) as f64)
+        .collect()
+}
+
+/// A part (`spec`, at roughness 0.35) with fillets `r_px` pixels in radius
+/// in a frame of `height` rows (the world size of a pixel at the part, for
+/// the camera write_scene places: distance = R / sin(fov/2) × 1.05, R the
+/// bounding radius), written into `dir` and annotated at `angle_deg`.
+fn annotated_prism(
+    dir: &std::path::Path,
+    spec: edgeflux::parts::SceneSpec,
+    r_px: f64,
+    height: usize,
+    angle_deg: f64,
+) -> PathBuf {
+    let mut spec = spec;
+    spec.roughness = 0.35;
+    let (lo, hi) = edgeflux::weld::bounds(&spec.mesh.positions).unwrap();
+    let distance = (hi - lo).length() as f64 / 2.0 / (spec.yfov as f64 / 2.0).sin() * 1.05;
+    let pixel = 2.0 * distance * (spec.yfov as f64 / 2.0).tan() / height as f64;
+    spec.node_extras = Some(serde_json::json!({ "edgeflux_radius": r_px * pixel }));
+    let raw = dir.join("prism.glb");
+    edgeflux::parts::write_scene(&spec, &raw).unwrap();
+    let annotated = dir.join("prism.annotated.glb");
+    let options = edgeflux::AnnotateOptions {
+        angle_deg,
+        ..Default::default()
+    };
+    edgeflux::annotate_file(
+        &raw,
+        &annotated,
+        &ReadOptions::default(),
+        &options,
+        &Default::default(),
+    )
+    .unwrap();
+    annotated
+}
+
 /// Render an annotated file at w × h, and its brute-force edge layer with
 /// `along` × `across` elements per pixel: with the corner patches and every
 /// pixel, or without them and the pixels away from corners.
@@ -548,28 +610,7 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
         for (name, w, h) in [("cube_four_lights", 320, 240), ("box_subpixel", 160, 120)] {
             let file = fixture(&format!("comparison/{name}.glb"));
             let (frame, truth, keep) = render_with_brute_force(&file, w, h, 40.0, 100.0, corners);
-            let ours: Vec<f64> = frame
-                .edge
-                .radiance
-                .iter()
-                .map(|p| (p[0] + p[1] + p[2]) as f64)
-                .collect();
-            let peak = truth.iter().cloned().fold(0.0, f64::max);
-            let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
-            for i in 0..w * h {
-                if !keep[i] {
-                    continue;
-                }
-                so += ours[i];
-                st += truth[i];
-                if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
-                    se += (ours[i] - truth[i]).powi(2);
-                    n += 1;
-                }
-            }
-            let flux = so / st - 1.0;
-            let mean = st / n as f64;
-            let rmse = (se / n as f64).sqrt() / mean;
+            let (flux, rmse, n) = flux_and_rmse(&grey_edges(&frame), &truth, &keep);
             let what = if corners {
                 "with corners"
             } else {
@@ -595,7 +636,7 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
 /// inner side.
 #[test]
 fn mitred_rims_match_a_brute_force_surface_integral() {
-    use edgeflux::parts::{circle, extrude, write_scene, SceneSpec};
+    use edgeflux::parts::{circle, extrude, SceneSpec};
     let dir = tempfile::tempdir().unwrap();
     let (w, h) = (320usize, 240usize);
     for r_px in [1.0f64, 4.0] {
@@ -603,43 +644,11 @@ fn mitred_rims_match_a_brute_force_surface_integral() {
             "prism24",
             extrude(&circle(glam::Vec2::ZERO, 0.5, 24), &[], 0.4, 0.0),
         );
-        spec.roughness = 0.35;
         spec.view_direction = glam::Vec3::new(0.6, 0.5, 1.0);
-        let (lo, hi) = edgeflux::weld::bounds(&spec.mesh.positions).unwrap();
-        let distance = (hi - lo).length() as f64 / 2.0 / (spec.yfov as f64 / 2.0).sin() * 1.05;
-        let pixel = 2.0 * distance * (spec.yfov as f64 / 2.0).tan() / h as f64;
-        spec.node_extras = Some(serde_json::json!({ "edgeflux_radius": r_px * pixel }));
-        let raw = dir.path().join("prism24.glb");
-        write_scene(&spec, &raw).unwrap();
-        let annotated = dir.path().join("prism24.annotated.glb");
-        edgeflux::annotate_file(
-            &raw,
-            &annotated,
-            &ReadOptions::default(),
-            &Default::default(),
-            &Default::default(),
-        )
-        .unwrap();
+        let annotated = annotated_prism(dir.path(), spec, r_px, h, 30.0);
         let (frame, truth, _) = render_with_brute_force(&annotated, w, h, 40.0, 100.0, true);
         assert_eq!(frame.summary.edges, 48, "the two rims' 48 edges, no seams");
-        let ours: Vec<f64> = frame
-            .edge
-            .radiance
-            .iter()
-            .map(|p| (p[0] + p[1] + p[2]) as f64)
-            .collect();
-        let peak = truth.iter().cloned().fold(0.0, f64::max);
-        let (mut so, mut st, mut se, mut n) = (0.0, 0.0, 0.0, 0usize);
-        for i in 0..w * h {
-            so += ours[i];
-            st += truth[i];
-            if truth[i] > 1e-3 * peak || ours[i] > 1e-3 * peak {
-                se += (ours[i] - truth[i]).powi(2);
-                n += 1;
-            }
-        }
-        let flux = so / st - 1.0;
-        let rmse = (se / n as f64).sqrt() / (st / n as f64);
+        let (flux, rmse, n) = flux_and_rmse(&grey_edges(&frame), &truth, &vec![true; w * h]);
         eprintln!("{r_px} px rims: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
         assert!(flux.abs() < 0.001, "{r_px} px: flux {flux}");
         assert!(rmse < 0.01, "{r_px} px: relative RMSE {rmse}");
@@ -656,7 +665,7 @@ fn mitred_rims_match_a_brute_force_surface_integral() {
 /// at 90°, so for the other angles this is the exact-arc reference we have.
 #[test]
 fn radius_and_angle_sweep_against_brute_force() {
-    use edgeflux::parts::{extrude, write_scene, SceneSpec};
+    use edgeflux::parts::{extrude, SceneSpec};
     use glam::Vec2;
     let dir = tempfile::tempdir().unwrap();
     let (w, h) = (320usize, 240usize);
@@ -681,29 +690,8 @@ fn radius_and_angle_sweep_against_brute_force() {
     for turn in [30.0f32, 60.0, 90.0, 120.0, 150.0] {
         for r_px in [0.2f64, 1.0, 3.0, 8.0] {
             let mut spec = SceneSpec::new("prism", extrude(&profile(turn), &[], 0.8, 0.0));
-            spec.roughness = 0.35;
             spec.view_direction = glam::Vec3::new(0.7, 0.5, 1.2);
-            // World size of a pixel at the part, for the camera write_scene
-            // places: distance = R / sin(fov/2) × 1.05, R the bounding radius.
-            let (lo, hi) = edgeflux::weld::bounds(&spec.mesh.positions).unwrap();
-            let distance = (hi - lo).length() as f64 / 2.0 / (spec.yfov as f64 / 2.0).sin() * 1.05;
-            let pixel = 2.0 * distance * (spec.yfov as f64 / 2.0).tan() / h as f64;
-            spec.node_extras = Some(serde_json::json!({ "edgeflux_radius": r_px * pixel }));
-            let raw = dir.path().join("prism.glb");
-            write_scene(&spec, &raw).unwrap();
-            let annotated = dir.path().join("prism.annotated.glb");
-            let options = edgeflux::AnnotateOptions {
-                angle_deg: 20.0,
-                ..Default::default()
-            };
-            edgeflux::annotate_file(
-                &raw,
-                &annotated,
-                &ReadOptions::default(),
-                &options,
-                &Default::default(),
-            )
-            .unwrap();
+            let annotated = annotated_prism(dir.path(), spec, r_px, h, 20.0);
             let (frame, truth, keep) = render_with_brute_force(&annotated, w, h, 20.0, 60.0, false);
             let grey = |i: usize| {
                 let p = frame.edge.radiance[i];
