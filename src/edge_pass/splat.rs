@@ -818,7 +818,7 @@ fn draw_edge<'a>(
         w: e.w,
         phi: [phi0, phi1],
     };
-    let face_b = normal(phi1);
+    let face_b = face_b_normal(e);
     let mut lighting_at = |t: f64, need: &[bool], out: &mut [SliceLight]| {
         out.fill(SliceLight::default());
         let mid = point(phi0 + half, t);
