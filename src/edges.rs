@@ -278,8 +278,8 @@ const SHARED_NORMAL_COS: f32 = 0.999_847_7;
 
 impl CornerNormals<'_> {
     /// Whether faces `fa` and `fb` share their shading normal at welded
-    /// vertex `v`, a corner of both (`welded` the two faces' welded
-    /// corners).
+    /// vertex `v`, a corner of both (`ta` and `tb` their welded corners,
+    /// in the order of their corners in `triangles`).
     fn shared_at(&self, v: u32, (fa, ta): (usize, [u32; 3]), (fb, tb): (usize, [u32; 3])) -> bool {
         let at = |f: usize, t: [u32; 3]| {
             let k = t.iter().position(|&c| c == v)?;
