@@ -486,6 +486,79 @@ fn inside_out_and_mirrored_parts_render_as_the_part() {
     );
 }
 
+/// A primitive without a material renders as Blender and Cycles render
+/// it: Blender's importer leaves it without a material, and Cycles shades
+/// it with its default surface, a Diffuse BSDF of colour 0.8
+/// (`plugins/blender/measure_cycles.py default-surface` measures Cycles
+/// at 0.8/π · E cos θ to 4e-7). A box under a sun of 683 lux (E = 1 W/m²
+/// in Blender's units) at 30° from its top: the pixels inside each lit
+/// face hold 0.8/π · cos θ, where cos θ = n·l, to round-off (1e-5
+/// relative: f32 buffers and the ray-traced shadow test, which a face
+/// facing the sun always passes), the lit faces being its top and its +x
+/// side. A Lambert fillet has no specular lobe, so the edge layer is black
+/// though its coverage is not; the fillets' diffuse light is in the
+/// composite. The render says which material it used.
+#[test]
+fn a_primitive_without_a_material_is_cycles_default_surface() {
+    use edgeflux::parts::{box_part, write_scene, Light, SceneSpec};
+    let dir = tempfile::tempdir().unwrap();
+    let tilt = 30f32.to_radians();
+    let mut spec = SceneSpec::new("plain box", box_part(glam::Vec3::new(1.0, 0.6, 0.8)));
+    // The light travels along `direction`: down and towards −x.
+    spec.lights = vec![Light::Directional {
+        direction: glam::Vec3::new(-tilt.sin(), -tilt.cos(), 0.0),
+        lux: 683.0,
+    }];
+    let path = dir.path().join("plain_box.glb");
+    write_scene(&spec, &path).unwrap();
+    let mut loaded = edgeflux::load(&path, &ReadOptions::default()).unwrap();
+    for mesh in &mut loaded.meshes {
+        for prim in &mut mesh.primitives {
+            prim.material = None;
+        }
+    }
+    let options = RenderOptions {
+        width: 160,
+        height: 120,
+        quiet: true,
+        ..Default::default()
+    };
+    let frame = render(&loaded, &options).unwrap();
+    assert!(
+        frame
+            .summary
+            .warnings
+            .iter()
+            .any(|w| w.contains("no material") && w.contains("default surface")),
+        "{:?}",
+        frame.summary.warnings
+    );
+    let lambert = |cos: f32| 0.8 * cos as f64 / std::f64::consts::PI;
+    for (face, cos) in [("top", tilt.cos()), ("+x side", tilt.sin())] {
+        let want = lambert(cos);
+        let inside = frame
+            .face
+            .radiance
+            .iter()
+            .zip(&frame.face.coverage)
+            .filter(|(p, &c)| c == 1.0 && p.iter().all(|&v| (v as f64 - want).abs() <= 1e-5 * want))
+            .count();
+        println!("{face}: {inside} pixels at 0.8 cos θ/π = {want:.6}");
+        assert!(inside >= 200, "{face}: only {inside} pixels at {want}");
+    }
+    // Every covered pixel lies between the dark side (0) and the top.
+    let top = lambert(tilt.cos()) * (1.0 + 1e-5);
+    assert!(frame
+        .face
+        .radiance
+        .iter()
+        .flatten()
+        .all(|&v| v >= 0.0 && v as f64 <= top));
+    assert!(frame.edge.coverage.iter().any(|&c| c > 0.0));
+    assert!(frame.edge.radiance.iter().flatten().all(|&v| v == 0.0));
+    assert!(frame.edge.diffuse.iter().flatten().any(|&v| v > 0.0));
+}
+
 /// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
 /// against `truth` over the pixels `keep` holds (the RMSE over those where
 /// either is above 1e-3 of the truth's peak), and that pixel count.

@@ -10,10 +10,18 @@ with a Python that has bpy (tests/run.sh installs one):
         Noise of the four-light cube's face and edge references with and
         without Cycles' light tree: two seeds each, the relative RMSE of
         their difference over covered pixels (why render.py turns it off).
+    PYTHON plugins/blender/measure_cycles.py default-surface
+        What Cycles shades a glTF primitive without a material with: a
+        plane without one, imported by Blender's glTF importer, lit by a sun
+        of strength 1 at 30 degrees and seen straight down; its radiance
+        against a Diffuse BSDF of colour 0.8, 0.8 cos(30 deg)/pi
+        (src/shade/principled.rs, Material::cycles_default_surface).
 """
 import argparse
 import json
+import math
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -94,14 +102,85 @@ def light_tree(spp):
     return out
 
 
+def plane_glb_without_material(path):
+    """A 2 x 2 plane in glTF's xz plane (Blender's xy), facing +y (up),
+    with normals and no material."""
+    pos = [(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, 1)]
+    blob = b"".join(struct.pack("<3f", *p) for p in pos)
+    blob += b"".join(struct.pack("<3f", 0, 1, 0) for _ in pos)
+    blob += struct.pack("<6H", 0, 2, 1, 0, 3, 2) + b"\0\0"
+    doc = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2}]}],
+        "buffers": [{"byteLength": len(blob)}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 96, "byteLength": 12},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [-1, 0, -1], "max": [1, 0, 1]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"},
+        ],
+    }
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    with open(path, "wb") as f:
+        f.write(struct.pack("<III", 0x46546C67, 2, 12 + 8 + len(text) + 8 + len(blob)))
+        f.write(struct.pack("<II", len(text), 0x4E4F534A) + text)
+        f.write(struct.pack("<II", len(blob), 0x004E4942) + blob)
+
+
+def default_surface():
+    tilt = math.radians(30.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        glb = os.path.join(tmp, "plane.glb")
+        plane_glb_without_material(glb)
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        scene = bpy.context.scene
+        bpy.ops.import_scene.gltf(filepath=glb)
+        plane = next(o for o in scene.objects if o.type == "MESH")
+        slots = [None if m is None else m.name for m in plane.data.materials]
+        bpy.ops.object.light_add(type="SUN", rotation=(tilt, 0.0, 0.0))
+        bpy.context.object.data.energy = 1.0
+        bpy.ops.object.camera_add(location=(0.0, 0.0, 5.0))
+        cam = bpy.context.object
+        cam.data.type = "ORTHO"
+        cam.data.ortho_scale = 0.5
+        scene.camera = cam
+        render.configure(scene, 8, 8, 16, 1)
+        path = os.path.join(tmp, "plane.exr")
+        render.render_to(scene, path)
+        rgb = metrics.read_exr_rgb(path)
+    expected = 0.8 * math.cos(tilt) / math.pi
+    return {
+        "material_slots": slots,
+        "radiance": float(rgb.mean()),
+        "spread": float(rgb.std()),
+        "diffuse_0.8_expected": expected,
+        "ratio": float(rgb.mean()) / expected,
+    }
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="what", required=True)
     sub.add_parser("multiscatter")
     lt = sub.add_parser("light-tree")
     lt.add_argument("--spp", type=int, default=256)
+    sub.add_parser("default-surface")
     args = ap.parse_args()
-    result = multiscatter() if args.what == "multiscatter" else light_tree(args.spp)
+    if args.what == "multiscatter":
+        result = multiscatter()
+    elif args.what == "light-tree":
+        result = light_tree(args.spp)
+    else:
+        result = default_surface()
     print("EDGEFLUX-JSON " + json.dumps(result, sort_keys=True))
 
 

@@ -513,7 +513,7 @@ fn blinn_specular_weights(material: &Prepared, hl: f64) -> [f64; 3] {
     use crate::shade::fresnel;
     use crate::shade::principled::IOR;
     let m = material.metallic;
-    let diel = (1.0 - m) * fresnel::dielectric(hl, IOR);
+    let diel = (1.0 - m) * fresnel::dielectric(hl, IOR) * material.dielectric;
     material
         .f0_metal
         .map(|c| m * fresnel::schlick(c, hl) + diel)
@@ -535,7 +535,7 @@ pub fn facing_measure(u: DVec3, w: DVec3, lo: f64, hi: f64, v: DVec3) -> f64 {
 mod tests {
     use super::*;
     use crate::shade::ggx::spherical_direction as dir;
-    use crate::shade::principled::Material;
+    use crate::shade::principled::{Material, Surface};
 
     /// The whole sweep, and the sum of its slices, match a fine midpoint rule
     /// of the same integrand, diffuse part included, to 1e-4 relative (the
@@ -549,13 +549,16 @@ mod tests {
                 metallic: 1.0,
                 roughness: 0.3,
                 emission: [0.0; 3],
+                surface: Surface::Principled,
             },
             Material {
                 base_color: [0.6, 0.05, 0.04],
                 metallic: 0.0,
                 roughness: 0.25,
                 emission: [0.0; 3],
+                surface: Surface::Principled,
             },
+            Material::cycles_default_surface(),
         ];
         let u = DVec3::Z;
         let w = DVec3::X;
@@ -613,6 +616,7 @@ mod tests {
             metallic: 1.0,
             roughness: rho,
             emission: [0.0; 3],
+            surface: Surface::Principled,
         }
         .prepare(Model::Principled)
     }

@@ -18,7 +18,7 @@ use serde_json::Value;
 use crate::annotate::AnnotatedEdge;
 use crate::error::{Error, Result};
 use crate::load::{walk_nodes, Loaded};
-use crate::shade::principled::Material;
+use crate::shade::principled::{Material, Surface};
 use crate::stored::StoredMesh;
 
 /// Lumens per watt of Blender's importer conversion.
@@ -443,11 +443,27 @@ fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
                 ));
             }
         }
+        // Blender's importer sets the emission's strength to
+        // KHR_materials_emissive_strength's emissiveStrength (default 1).
+        let strength = m
+            .pointer("/extensions/KHR_materials_emissive_strength/emissiveStrength")
+            .and_then(Value::as_f64)
+            .unwrap_or(1.0);
+        if let Some(exts) = m.get("extensions").and_then(Value::as_object) {
+            for name in exts.keys() {
+                if name != "KHR_materials_emissive_strength" {
+                    warnings.push(format!(
+                        "materials[{i}].extensions.{name}: not rendered yet; shaded by its pbrMetallicRoughness factors alone"
+                    ));
+                }
+            }
+        }
         out.push(Material {
             base_color: base,
             metallic: f("metallicFactor", 1.0),
             roughness: f("roughnessFactor", 1.0),
-            emission: rgb(m.get("emissiveFactor"), [0.0; 3]),
+            emission: rgb(m.get("emissiveFactor"), [0.0; 3]).map(|e| e * strength),
+            surface: Surface::Principled,
         });
     }
     out
@@ -544,8 +560,19 @@ pub fn build(
     let nodes = walk_nodes(doc)?;
     let instances = crate::load::walk_scenes(doc)?;
     let mut materials = materials(loaded, &mut warnings);
-    let default_material = materials.len() as u32;
-    materials.push(Material::default());
+    let file_materials = materials.len();
+    // What Blender gives a primitive without a material: an empty slot,
+    // which Cycles shades with its default surface; or, when the primitive
+    // has vertex colours, a default Principled BSDF of the colours.
+    let no_material = file_materials as u32;
+    materials.push(Material::cycles_default_surface());
+    let no_material_coloured = no_material + 1;
+    materials.push(Material {
+        base_color: [0.8; 3],
+        metallic: 0.0,
+        roughness: 0.5,
+        ..Material::default()
+    });
 
     let mut positions = Vec::new();
     let mut normals = Vec::new();
@@ -563,7 +590,8 @@ pub fn build(
             next += s.edges.len() as u32;
         }
     }
-    let mut warned_default_material = false;
+    let mut warned_no_material = false;
+    let mut warned_vertex_colours = false;
     for inst in &instances {
         let Some(mesh) = loaded.meshes.iter().find(|m| m.index == inst.mesh) else {
             continue;
@@ -583,17 +611,41 @@ pub fn build(
             None => normals.extend(std::iter::repeat_n(None, mesh.positions.len())),
         }
         for prim in &mesh.primitives {
+            let coloured = doc
+                .json
+                .pointer(&format!(
+                    "/meshes/{}/primitives/{}/attributes/COLOR_0",
+                    mesh.index, prim.primitive
+                ))
+                .is_some();
+            if coloured && !warned_vertex_colours {
+                warnings.push(format!(
+                    "meshes[{}].primitives[{}].attributes.COLOR_0: vertex colours are not rendered yet; ignored",
+                    mesh.index, prim.primitive
+                ));
+                warned_vertex_colours = true;
+            }
             let material = match prim.material {
-                Some(m) if m < materials.len() - 1 => m as u32,
+                Some(m) if m < file_materials => m as u32,
                 _ => {
-                    if !warned_default_material {
+                    if !warned_no_material {
                         warnings.push(format!(
-                            "meshes[{}].primitives[{}]: no material; using glTF's default (white, metallic 1, roughness 1)",
-                            mesh.index, prim.primitive
+                            "meshes[{}].primitives[{}]: no material; shaded as Blender and Cycles shade it: {}",
+                            mesh.index,
+                            prim.primitive,
+                            if coloured {
+                                "a default Principled BSDF (grey 0.8 for the vertex colours, roughness 0.5)"
+                            } else {
+                                "Cycles' default surface, diffuse grey 0.8"
+                            }
                         ));
-                        warned_default_material = true;
+                        warned_no_material = true;
                     }
-                    default_material
+                    if coloured {
+                        no_material_coloured
+                    } else {
+                        no_material
+                    }
                 }
             };
             for t in 0..prim.triangle_count {

@@ -33,8 +33,26 @@ pub struct Material {
     pub base_color: [f64; 3],
     pub metallic: f64,
     pub roughness: f64,
-    /// Emitted radiance (glTF emissiveFactor; Blender sets strength 1).
+    /// Emitted radiance: glTF's emissiveFactor times
+    /// KHR_materials_emissive_strength's emissiveStrength (default 1), as
+    /// Blender's importer sets the Principled BSDF's emission.
     pub emission: [f64; 3],
+    /// Which closure shades the surface.
+    pub surface: Surface,
+}
+
+/// Which of Cycles' closures shades a surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Surface {
+    /// The Principled BSDF that Blender's glTF importer builds for a glTF
+    /// material (every material of the file).
+    #[default]
+    Principled,
+    /// A Diffuse BSDF alone: Lambert, of colour `base_color`, with no
+    /// specular layer. Cycles shades a primitive without a material with
+    /// its default surface, a Diffuse BSDF of colour 0.8
+    /// ([`Material::cycles_default_surface`]).
+    Diffuse,
 }
 
 impl Default for Material {
@@ -45,6 +63,7 @@ impl Default for Material {
             metallic: 1.0,
             roughness: 1.0,
             emission: [0.0; 3],
+            surface: Surface::Principled,
         }
     }
 }
@@ -154,6 +173,25 @@ pub struct ViewSetup {
 }
 
 impl Material {
+    /// What Cycles shades a primitive without a material with. Blender's
+    /// glTF importer gives such a primitive an empty material slot (unless
+    /// it has vertex colours), and Cycles fills an empty slot with its
+    /// default surface: a Diffuse BSDF of colour 0.8, roughness 0
+    /// (`ShaderManager::add_default`). Measured: a plane without a material
+    /// under a sun renders 0.8/π · E cos θ to within Cycles' noise
+    /// (`plugins/blender/measure_cycles.py default-surface`). glTF's own
+    /// default material (white metal, roughness 1: [`Material::default`])
+    /// is what a glTF viewer shows, and renders very differently.
+    pub fn cycles_default_surface() -> Self {
+        Material {
+            base_color: [0.8; 3],
+            metallic: 0.0,
+            roughness: 0.0,
+            emission: [0.0; 3],
+            surface: Surface::Diffuse,
+        }
+    }
+
     /// GGX α = ρ², with ρ clamped to [0, 1] as Cycles does.
     pub fn alpha(&self) -> f64 {
         let r = self.roughness.clamp(0.0, 1.0);
@@ -184,10 +222,15 @@ impl Material {
         }
         let f0_metal = self.base_color.map(|c| c.clamp(0.0, 1.0));
         let e_avg = ggx::average_albedo_lookup(alpha);
+        let (metallic, dielectric) = match self.surface {
+            Surface::Principled => (self.metallic.clamp(0.0, 1.0), 1.0),
+            Surface::Diffuse => (0.0, 0.0),
+        };
         Prepared {
             model,
             alpha,
-            metallic: self.metallic.clamp(0.0, 1.0),
+            metallic,
+            dielectric,
             f0_metal,
             base: self.base_color.map(|c| c.max(0.0)),
             fms_metal: f0_metal.map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
@@ -207,6 +250,10 @@ pub struct Prepared {
     model: Model,
     alpha: f64,
     pub(crate) metallic: f64,
+    /// Weight of the dielectric specular layer: 1 for the Principled BSDF,
+    /// 0 for a Diffuse BSDF (metallic 0 too), whose Lambert layer then
+    /// reflects the whole base colour.
+    pub(crate) dielectric: f64,
     pub(crate) f0_metal: [f64; 3],
     base: [f64; 3],
     /// F_ms of the multiscatter factor 1 + F_ms (1 − E)/E, per channel of
@@ -333,13 +380,22 @@ impl Prepared {
                     (metal_ms, 1.0, 0.0)
                 } else {
                     let dielectric_ms = 1.0 + self.fms_dielectric * lost;
-                    // The layer albedo: E (1 + F_ms (1 − E)/E) mix(F0, 1, s).
+                    // The layer albedo: E (1 + F_ms (1 − E)/E) mix(F0, 1, s),
+                    // times the layer's weight.
                     let s = row_lookup(&self.s_row, mu);
-                    let layer = e * dielectric_ms * (f0 + (1.0 - f0) * s);
-                    (metal_ms, dielectric_ms, (1.0 - layer).clamp(0.0, 1.0))
+                    let layer = e * dielectric_ms * (f0 + (1.0 - f0) * s) * self.dielectric;
+                    (
+                        metal_ms,
+                        dielectric_ms * self.dielectric,
+                        (1.0 - layer).clamp(0.0, 1.0),
+                    )
                 }
             }
-            Model::Blinn { .. } => ([1.0; 3], 1.0, 1.0 - fresnel::dielectric(mu, IOR)),
+            Model::Blinn { .. } => (
+                [1.0; 3],
+                self.dielectric,
+                1.0 - fresnel::dielectric(mu, IOR) * self.dielectric,
+            ),
         };
         ViewSetup {
             model: self.model,
@@ -390,9 +446,10 @@ impl Prepared {
         let (mut dielectric_ms, mut diffuse_weight) = ([1.0; 4], [0.0; 4]);
         if metallic < 1.0 {
             for k in 0..4 {
-                dielectric_ms[k] = 1.0 + self.fms_dielectric * lost[k];
+                let ms = 1.0 + self.fms_dielectric * lost[k];
                 let s = row_lookup(&self.s_row, nv[k]);
-                let layer = e[k] * dielectric_ms[k] * (f0 + (1.0 - f0) * s);
+                let layer = e[k] * ms * (f0 + (1.0 - f0) * s) * self.dielectric;
+                dielectric_ms[k] = ms * self.dielectric;
                 diffuse_weight[k] = (1.0 - layer).clamp(0.0, 1.0);
             }
         }
@@ -518,6 +575,7 @@ mod tests {
                     metallic,
                     roughness: r,
                     emission: [0.0; 3],
+                    surface: Surface::Principled,
                 };
                 let p = m.prepare(Model::Principled);
                 for _ in 0..200 {
@@ -546,6 +604,7 @@ mod tests {
             metallic: 0.0,
             roughness: 0.3,
             emission: [0.0; 3],
+            surface: Surface::Principled,
         }
         .prepare(Model::Blinn { exponent: 20.0 });
         assert!(blinn
@@ -564,6 +623,7 @@ mod tests {
                 metallic: 0.3,
                 roughness: rho,
                 emission: [0.0; 3],
+                surface: Surface::Principled,
             };
             let p = m.prepare(Model::Principled);
             for k in 0..ggx::TABLE_SIZE {
@@ -627,6 +687,7 @@ mod tests {
             metallic: 1.0,
             roughness: 0.5,
             emission: [0.0; 3],
+            surface: Surface::Principled,
         };
         for theta_o in [0.2f64, 0.8, 1.2] {
             let v = dir(theta_o, 0.0);
@@ -653,6 +714,7 @@ mod tests {
             metallic: 1.0,
             roughness: 0.4,
             emission: [0.0; 3],
+            surface: Surface::Principled,
         };
         let (l, v) = (dir(0.7, 0.3), dir(0.7, 2.5));
         let (a, b) = (eval(&m, l, v), eval(&m, v, l));
@@ -686,6 +748,7 @@ mod tests {
             metallic: 0.0,
             roughness: 0.3,
             emission: [0.0; 3],
+            surface: Surface::Principled,
         };
         let s = m.setup(Model::Principled, 1.0);
         let w = s.diffuse[0] * PI;
