@@ -699,32 +699,61 @@ fn edge_layer_matches_a_brute_force_surface_integral() {
 /// A tessellated round edge is a run of short straight fillets turning by
 /// a few degrees at each vertex; they meet on the mitre planes that bisect
 /// the turns (`edge_pass::splat::mitres_at`), as the Bevel modifier's do.
-/// A 24-sided prism's two rims (15° turns; its side seams, at 15°, are no
-/// features) against the brute-force integral over the same mitred
-/// fillets (each element kept on its side of the planes), on every pixel:
-/// fillets of 1 and 4 px, with the tolerances of
-/// `edge_layer_matches_a_brute_force_surface_integral` (flux 0.1%, RMSE
+/// 24- and 16-sided prisms' two rims (15° and 22.5° turns; their side
+/// seams, at 15° and 22.5°, are no features) against the brute-force
+/// integral over the same mitred fillets (each element kept on its side of
+/// the planes), on every pixel: fillets of 1 and 4 px, with the tolerances
+/// of `edge_layer_matches_a_brute_force_surface_integral` (flux 0.1%, RMSE
 /// 1%). Cut square at each vertex instead, the 4 px rims left wedges
 /// uncovered on the outer side of each turn and covered them twice on the
-/// inner side.
+/// inner side. Every rim end is mitred and none is cut back: the brute
+/// force follows the pass's joints, so this is checked on its own (at
+/// 22.5°, beyond the straight-line tolerance, the rims were cut back by
+/// about 5 r at every vertex, and a 16-sided cylinder's rims came out
+/// dashed against Cycles).
 #[test]
 fn mitred_rims_match_a_brute_force_surface_integral() {
+    use edgeflux::edge_pass::splat;
     use edgeflux::parts::{circle, extrude, SceneSpec};
+    use edgeflux::render::scene::build;
     let dir = tempfile::tempdir().unwrap();
     let (w, h) = (320usize, 240usize);
-    for r_px in [1.0f64, 4.0] {
-        let mut spec = SceneSpec::new(
-            "prism24",
-            extrude(&circle(glam::Vec2::ZERO, 0.5, 24), &[], 0.4, 0.0),
-        );
-        spec.view_direction = glam::Vec3::new(0.6, 0.5, 1.0);
-        let annotated = annotated_prism(dir.path(), spec, r_px, h, 30.0);
-        let (frame, truth, _) = render_with_brute_force(&annotated, w, h, 40.0, 100.0, true);
-        assert_eq!(frame.summary.edges, 48, "the two rims' 48 edges, no seams");
-        let (flux, rmse, n) = flux_and_rmse(&grey_edges(&frame), &truth, &vec![true; w * h]);
-        eprintln!("{r_px} px rims: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
-        assert!(flux.abs() < 0.001, "{r_px} px: flux {flux}");
-        assert!(rmse < 0.01, "{r_px} px: relative RMSE {rmse}");
+    for sides in [24usize, 16] {
+        for r_px in [1.0f64, 4.0] {
+            let mut spec = SceneSpec::new(
+                "prism",
+                extrude(&circle(glam::Vec2::ZERO, 0.5, sides), &[], 0.4, 0.0),
+            );
+            spec.view_direction = glam::Vec3::new(0.6, 0.5, 1.0);
+            let annotated = annotated_prism(dir.path(), spec, r_px, h, 30.0);
+            let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
+            let stored = edgeflux::stored::read_stored(&loaded.document)
+                .unwrap()
+                .expect("an annotated file");
+            let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+            let ends = splat::trims_and_corners(&scene.edges, scene.extent);
+            assert!(
+                ends.trims.iter().flatten().all(|&t| t == 0.0),
+                "{sides} sides: no end cut back"
+            );
+            assert!(
+                ends.mitres.iter().flatten().all(Option::is_some),
+                "{sides} sides: every end mitred"
+            );
+            let (frame, truth, _) = render_with_brute_force(&annotated, w, h, 40.0, 100.0, true);
+            assert_eq!(
+                frame.summary.edges,
+                2 * sides,
+                "the two rims' edges, no seams"
+            );
+            let (flux, rmse, n) = flux_and_rmse(&grey_edges(&frame), &truth, &vec![true; w * h]);
+            eprintln!("{sides} sides, {r_px} px rims: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels");
+            assert!(flux.abs() < 0.001, "{sides} sides, {r_px} px: flux {flux}");
+            assert!(
+                rmse < 0.01,
+                "{sides} sides, {r_px} px: relative RMSE {rmse}"
+            );
+        }
     }
 }
 

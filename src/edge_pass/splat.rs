@@ -79,6 +79,38 @@ const STEP_PX: f64 = 0.5;
 /// Edges meeting at a vertex within this angle of a straight line continue
 /// each other: no trim.
 const COLLINEAR_COS: f64 = 0.94;
+/// Two fillets that are all a vertex holds continue each other at turns up
+/// to 60° (cos 0.5): a tessellated round edge whose seams are no features
+/// (a 16-sided cylinder's rims turn by 22.5°, a glyph's outline where its
+/// wall is smooth-shaded by more). They are mitred, as the Bevel modifier
+/// joins them, not cut back by each other's width, which left a gap of
+/// about 5 r at every vertex of a 22.5° rim.
+const SOLE_CONTINUATION_COS: f64 = 0.5;
+
+/// The edge that continues edge `i`'s end `end` when the two are all that
+/// vertex holds ([`SOLE_CONTINUATION_COS`]): the other end's id.
+fn sole_continuation(
+    edges: &[WorldEdge],
+    by_vertex: &EndsByVertex,
+    i: usize,
+    end: usize,
+) -> Option<u32> {
+    let (lo, hi) = by_vertex.run_of[2 * i + end];
+    if hi - lo != 2 {
+        return None;
+    }
+    let e = &edges[i];
+    let (p, other_end) = if end == 0 { (e.p0, e.p1) } else { (e.p1, e.p0) };
+    let id = by_vertex.ends[lo as usize..hi as usize]
+        .iter()
+        .copied()
+        .find(|&id| id as usize / 2 != i)?;
+    let f = &edges[id as usize / 2];
+    let far = if id % 2 == 0 { f.p1 } else { f.p0 };
+    let d_out = (p - other_end).try_normalize()?;
+    let d_on = (far - p).try_normalize()?;
+    (d_out.dot(d_on) > SOLE_CONTINUATION_COS).then_some(id)
+}
 
 /// The edge pass's outputs.
 pub struct EdgeBuffers {
@@ -297,9 +329,10 @@ fn trims_at(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<[f64; 2]> {
             for (end, (p, other_end)) in [(e.p0, e.p1), (e.p1, e.p0)].into_iter().enumerate() {
                 let dir = (other_end - p) / len.max(1e-300);
                 let (lo, hi) = run_of[2 * i + end];
+                let mitred = sole_continuation(edges, by_vertex, i, end);
                 for &id in &ends[lo as usize..hi as usize] {
                     let (j, jend) = (id as usize / 2, id % 2);
-                    if j == i {
+                    if j == i || mitred == Some(id) {
                         continue;
                     }
                     let f = &edges[j];
@@ -326,7 +359,9 @@ fn trims_at(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<[f64; 2]> {
 /// m of the mitre plane through the vertex, pointing out of the edge, per
 /// end (P0, P1). An end that is cut back (`trims`, another fillet or a
 /// corner patch there) or that no edge continues, or more than one, has
-/// none. A tessellated curved edge (a hole's rim, a glyph's outline) is a
+/// none: an edge continues it within [`COLLINEAR_COS`] of a straight line,
+/// or within [`SOLE_CONTINUATION_COS`] when the two are all the vertex
+/// holds ([`sole_continuation`]). A tessellated curved edge (a hole's rim, a glyph's outline) is a
 /// run of short straight fillets turning by a few degrees at each vertex;
 /// each cut square to its own edge, they left a wedge uncovered on the
 /// outer side of the turn and covered one twice on the inner side. Cut on
@@ -361,7 +396,16 @@ pub fn mitres_at(
                     let d_on = (far - p).try_normalize()?;
                     (j != i && d_out.dot(d_on) > COLLINEAR_COS).then_some((d_on, f.faces))
                 });
-                if let (Some((d_on, next_faces)), None) = (continuing.next(), continuing.next()) {
+                let next = match (continuing.next(), continuing.next()) {
+                    (Some(one), None) => Some(one),
+                    (None, _) => sole_continuation(edges, by_vertex, i, end).and_then(|id| {
+                        let f = &edges[id as usize / 2];
+                        let far = if id % 2 == 0 { f.p1 } else { f.p0 };
+                        Some(((far - p).try_normalize()?, f.faces))
+                    }),
+                    _ => None,
+                };
+                if let Some((d_on, next_faces)) = next {
                     out[end] = (d_out + d_on)
                         .try_normalize()
                         .map(|normal| Mitre { normal, next_faces });
