@@ -75,6 +75,7 @@ def apply_all_fillets(edges_by_mesh):
             if obj.data.name in done:
                 continue
             done.add(obj.data.name)
+            render.fill_empty_slots(obj)
             originals[obj.name] = list(obj.data.materials)
             slots[obj.name] = render.add_fillet_slot(obj)
             shading = fillets.shading_normals(obj.data, edges)

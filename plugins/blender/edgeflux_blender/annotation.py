@@ -116,7 +116,9 @@ def read_annotation(path):
         if record.get("version") != 1:
             raise AnnotationError(f"{path}: meshes[{i}]: unsupported edgeflux annotation version {record.get('version')}")
         arrays = {k: _accessor(doc, buffers, a) for k, a in record.get("accessors", {}).items()}
-        out.append(MeshEdges(i, mesh.get("name", f"mesh {i}"), record, arrays))
+        # An unnamed mesh is named as Blender's importer names it, so that
+        # fillets.find_mesh_objects finds its objects.
+        out.append(MeshEdges(i, mesh.get("name") or f"Mesh_{i}", record, arrays))
     if not out:
         raise AnnotationError(f"{path}: no mesh carries an edgeflux annotation (run `edgeflux annotate` first)")
     return out

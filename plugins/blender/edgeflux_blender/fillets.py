@@ -81,6 +81,68 @@ def weld(mesh, tolerance):
     bm.free()
 
 
+#: The file's normals at the two faces of an edge that differ by more
+#: than this at either end split there: a crease, shaded flat on each side
+#: (edgeflux's rule for smooth-shaded edges, `edges::detect_shaded`).
+SPLIT_NORMAL_ANGLE = math.radians(1.0)
+
+
+def split_normal_sides(mesh):
+    """Each face side of the imported mesh with the file's normals at its two
+    corners: a list of (position a, position b, normal at a, normal at b).
+    Read before the file's normals are removed; `mark_split_seams` finds,
+    after the weld, the edges whose two sides disagree."""
+    n_loops = len(mesh.loops)
+    corner = np.zeros(n_loops * 3)
+    mesh.corner_normals.foreach_get("vector", corner)
+    corner = corner.reshape(-1, 3)
+    vert_index = np.zeros(n_loops, np.int64)
+    mesh.loops.foreach_get("vertex_index", vert_index)
+    co = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    sides = []
+    for poly in mesh.polygons:
+        loops = list(range(poly.loop_start, poly.loop_start + poly.loop_total))
+        for i, la in enumerate(loops):
+            lb = loops[(i + 1) % len(loops)]
+            sides.append((co[vert_index[la]], co[vert_index[lb]], corner[la], corner[lb]))
+    return sides
+
+
+def mark_split_seams(mesh, sides, tree, reach, annotated):
+    """Mark sharp the welded mesh's edges, other than the annotated ones
+    (`annotated`, vertex-index pairs), where the file's normals split: its
+    two face sides carry normals more than SPLIT_NORMAL_ANGLE apart at
+    either end. A faceted surface in the file (flat-shaded seams under the
+    feature angle, not filleted) then stays faceted under the smooth
+    shading the fillets need, as edgeflux's renderer shades it from the
+    file's normals. Returns how many edges were marked."""
+    at = {}
+    for a, b, na, nb in sides:
+        (_, ia, da), (_, ib, db) = tree.find(Vector(a)), tree.find(Vector(b))
+        if da > reach or db > reach or ia == ib:
+            continue
+        ends = {ia: na, ib: nb}
+        at.setdefault((min(ia, ib), max(ia, ib)), []).append(ends)
+    cos_limit = math.cos(SPLIT_NORMAL_ANGLE)
+    sharp = np.zeros(len(mesh.edges), bool)
+    for e in mesh.edges:
+        key = (min(e.vertices[0], e.vertices[1]), max(e.vertices[0], e.vertices[1]))
+        found = at.get(key, [])
+        if key in annotated or len(found) != 2:
+            continue
+        for v in key:
+            n0, n1 = found[0][v], found[1][v]
+            cos = float(n0 @ n1) / max(float(np.linalg.norm(n0) * np.linalg.norm(n1)), 1e-30)
+            if cos < cos_limit:
+                sharp[e.index] = True
+    if sharp.any():
+        attr = mesh.attributes.get("sharp_edge") or mesh.attributes.new("sharp_edge", "BOOLEAN", "EDGE")
+        attr.data.foreach_set("value", sharp)
+    return int(sharp.sum())
+
+
 def apply_fillets(obj, edges, material_index=-1, segments=None):
     """Weld `obj`'s mesh, weight its annotated edges and add the Bevel modifier.
 
@@ -89,7 +151,9 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
     FilletError when an annotated edge is not found in the mesh."""
     mesh = obj.data
     # Blender's importer keeps the file's split normals and sharp flags; the
-    # fillets need smooth shading with hardened normals instead.
+    # fillets need smooth shading with hardened normals instead, and the
+    # file's other creases are marked sharp again after the weld.
+    sides = split_normal_sides(mesh)
     for name in ("custom_normal", "sharp_edge", "sharp_face"):
         if name in mesh.attributes:
             mesh.attributes.remove(mesh.attributes[name])
@@ -114,6 +178,7 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
     p1 = gltf_to_blender(edges.p1)
     reach = max(10.0 * edges.weld_tolerance, 1e-7)
     unmatched = []
+    annotated = set()
     for k in range(len(edges)):
         (c0, i0, d0), (c1, i1, d1) = tree.find(Vector(p0[k])), tree.find(Vector(p1[k]))
         edge = bm.edges.get((bm.verts[i0], bm.verts[i1])) if d0 <= reach and d1 <= reach else None
@@ -121,11 +186,13 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
             unmatched.append(k)
             continue
         edge[layer] = weights[k]
+        annotated.add((min(i0, i1), max(i0, i1)))
     bm.to_mesh(mesh)
     bm.free()
     if unmatched:
         raise FilletError(f"{obj.name}: {len(unmatched)} annotated edges not found in the mesh (first: {unmatched[:5]})")
     mesh.shade_smooth()
+    creases = mark_split_seams(mesh, sides, tree, reach, annotated)
     segments = segments or segments_for(edges.angle)
     mod = obj.modifiers.get(MODIFIER_NAME) or obj.modifiers.new(MODIFIER_NAME, "BEVEL")
     mod.affect = "EDGES"
@@ -145,6 +212,7 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
         "approximate": approximate,
         "width": width,
         "segments": segments,
+        "creases_kept": creases,
     }
 
 

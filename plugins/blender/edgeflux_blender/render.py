@@ -136,6 +136,45 @@ def black_material():
     return mat
 
 
+DEFAULT_SURFACE_NAME = "edgeflux default surface"
+
+
+def default_surface_material():
+    """Cycles' default surface as a material: a Diffuse BSDF of grey 0.8,
+    roughness 0. Cycles shades a face in an empty material slot (or of a
+    mesh with none) with it, which is how Blender's glTF importer leaves a
+    primitive without a material."""
+    mat = bpy.data.materials.get(DEFAULT_SURFACE_NAME)
+    if mat is not None:
+        return mat
+    mat = bpy.data.materials.new(DEFAULT_SURFACE_NAME)
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    nodes.clear()
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    diffuse.inputs["Color"].default_value = (0.8, 0.8, 0.8, 1.0)
+    diffuse.inputs["Roughness"].default_value = 0.0
+    out = nodes.new("ShaderNodeOutputMaterial")
+    mat.node_tree.links.new(diffuse.outputs["BSDF"], out.inputs["Surface"])
+    return mat
+
+
+def fill_empty_slots(obj):
+    """Put Cycles' default surface where the mesh has no material (no slot,
+    or an empty one): the same shading, but a material the fillets can copy
+    and the edge layer can make specular-only. Returns how many were filled."""
+    mesh = obj.data
+    if len(mesh.materials) == 0:
+        mesh.materials.append(default_surface_material())
+        return 1
+    filled = 0
+    for i, m in enumerate(mesh.materials):
+        if m is None:
+            mesh.materials[i] = default_surface_material()
+            filled += 1
+    return filled
+
+
 def principled(mat):
     if mat is None or not mat.use_nodes:
         return None
@@ -148,7 +187,10 @@ def principled(mat):
 def specular_only(mat):
     """The material's specular lobe alone: for a dielectric the same
     material with a black base colour (its diffuse goes, its F0 = 0.04 lobe
-    stays); a metal is kept as it is, since its base colour is its F0."""
+    stays); a metal is kept as it is, since its base colour is its F0.
+    Cycles' default surface, a Diffuse BSDF, has no specular lobe: black."""
+    if mat.name.startswith(DEFAULT_SURFACE_NAME):
+        return black_material()
     copy = mat.copy()
     copy.name = f"{mat.name} (specular only)"
     node = principled(copy)
