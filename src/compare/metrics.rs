@@ -92,7 +92,15 @@ pub fn compare(ours: &Rgb, reference: &Rgb, mask: Option<&[bool]>) -> Metrics {
     Metrics {
         flux_ours: fo,
         flux_reference: fr,
-        flux_ratio: if fr != 0.0 { fo / fr } else { f64::INFINITY },
+        // Two black images agree: ratio 1 (an edge layer of diffuse-only
+        // fillets against its reference); light against none is infinite.
+        flux_ratio: if fr != 0.0 {
+            fo / fr
+        } else if fo == 0.0 {
+            1.0
+        } else {
+            f64::INFINITY
+        },
         rel_rmse: if count > 0 {
             rel((se / samples).sqrt())
         } else {
@@ -179,6 +187,14 @@ mod tests {
             height: values.len() / w,
             pixels: values.iter().map(|&v| [v, v, v]).collect(),
         }
+    }
+
+    #[test]
+    fn black_against_black_is_a_ratio_of_one() {
+        let black = image(&[0.0; 4], 2);
+        assert_eq!(compare(&black, &black, None).flux_ratio, 1.0);
+        let lit = image(&[0.0, 0.5, 0.0, 0.0], 2);
+        assert_eq!(compare(&lit, &black, None).flux_ratio, f64::INFINITY);
     }
 
     #[test]
