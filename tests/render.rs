@@ -559,6 +559,56 @@ fn a_primitive_without_a_material_is_cycles_default_surface() {
     assert!(frame.edge.diffuse.iter().flatten().any(|&v| v > 0.0));
 }
 
+/// Material extensions that Blender's importer turns into Principled BSDF
+/// inputs we render: KHR_materials_ior's `ior` is the dielectric layer's
+/// IOR (against a Cycles face reference of spot_dielectric at IOR 2.2, 512
+/// spp, flux 1.00000 and RMSE 0.28%, where IOR 1.5 gave +10% and 19%), and
+/// KHR_materials_emissive_strength scales the emissive factor. An IOR we
+/// cannot render is a warning that names it, and the others are reported
+/// as not rendered.
+#[test]
+fn material_extensions_become_what_blender_builds() {
+    use edgeflux::render::scene::build;
+    let file = fixture("comparison/spot_dielectric.glb");
+    let mut loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    let material = loaded.document.json.pointer_mut("/materials/0").unwrap();
+    material["emissiveFactor"] = serde_json::json!([0.5, 0.25, 0.0]);
+    material["extensions"] = serde_json::json!({
+        "KHR_materials_ior": { "ior": 2.2 },
+        "KHR_materials_emissive_strength": { "emissiveStrength": 4.0 },
+        "KHR_materials_clearcoat": { "clearcoatFactor": 1.0 },
+    });
+    let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
+    let m = &scene.materials[0];
+    assert_eq!(m.ior, 2.2);
+    assert_eq!(m.emission, [2.0, 1.0, 0.0]);
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("KHR_materials_clearcoat") && w.contains("not rendered")),
+        "{:?}",
+        scene.warnings
+    );
+    assert!(!scene
+        .warnings
+        .iter()
+        .any(|w| w.contains("KHR_materials_ior")));
+
+    let material = loaded.document.json.pointer_mut("/materials/0").unwrap();
+    material["extensions"] = serde_json::json!({ "KHR_materials_ior": { "ior": 0.5 } });
+    let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
+    assert_eq!(scene.materials[0].ior, edgeflux::shade::principled::IOR);
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("KHR_materials_ior.ior") && w.contains("0.5")),
+        "{:?}",
+        scene.warnings
+    );
+}
+
 /// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
 /// against `truth` over the pixels `keep` holds (the RMSE over those where
 /// either is above 1e-3 of the truth's peak), and that pixel count.

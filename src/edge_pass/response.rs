@@ -511,9 +511,8 @@ pub fn slice_responses_along(
 /// The Fresnel-weighted specular weight per channel of the cos^k model.
 fn blinn_specular_weights(material: &Prepared, hl: f64) -> [f64; 3] {
     use crate::shade::fresnel;
-    use crate::shade::principled::IOR;
     let m = material.metallic;
-    let diel = (1.0 - m) * fresnel::dielectric(hl, IOR) * material.dielectric;
+    let diel = (1.0 - m) * fresnel::dielectric(hl, material.ior) * material.dielectric;
     material
         .f0_metal
         .map(|c| m * fresnel::schlick(c, hl) + diel)
@@ -535,7 +534,7 @@ pub fn facing_measure(u: DVec3, w: DVec3, lo: f64, hi: f64, v: DVec3) -> f64 {
 mod tests {
     use super::*;
     use crate::shade::ggx::spherical_direction as dir;
-    use crate::shade::principled::{Material, Surface};
+    use crate::shade::principled::{Material, Surface, IOR};
 
     /// The whole sweep, and the sum of its slices, match a fine midpoint rule
     /// of the same integrand, diffuse part included, to 1e-4 relative (the
@@ -550,6 +549,7 @@ mod tests {
                 roughness: 0.3,
                 emission: [0.0; 3],
                 surface: Surface::Principled,
+                ior: IOR,
             },
             Material {
                 base_color: [0.6, 0.05, 0.04],
@@ -557,6 +557,7 @@ mod tests {
                 roughness: 0.25,
                 emission: [0.0; 3],
                 surface: Surface::Principled,
+                ior: IOR,
             },
             Material::cycles_default_surface(),
         ];
@@ -617,6 +618,7 @@ mod tests {
             roughness: rho,
             emission: [0.0; 3],
             surface: Surface::Principled,
+            ior: IOR,
         }
         .prepare(Model::Principled)
     }

@@ -18,7 +18,7 @@ use serde_json::Value;
 use crate::annotate::AnnotatedEdge;
 use crate::error::{Error, Result};
 use crate::load::{walk_nodes, Loaded};
-use crate::shade::principled::{Material, Surface};
+use crate::shade::principled::{Material, Surface, IOR};
 use crate::stored::StoredMesh;
 
 /// Lumens per watt of Blender's importer conversion.
@@ -449,9 +449,25 @@ fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
             .pointer("/extensions/KHR_materials_emissive_strength/emissiveStrength")
             .and_then(Value::as_f64)
             .unwrap_or(1.0);
+        // Blender's importer sets the Principled BSDF's IOR to
+        // KHR_materials_ior's `ior` (default 1.5).
+        let ior = match m.pointer("/extensions/KHR_materials_ior/ior") {
+            None => IOR,
+            Some(v) => match v.as_f64() {
+                Some(ior) if (1.0..=10.0).contains(&ior) => ior,
+                _ => {
+                    warnings.push(format!(
+                        "materials[{i}].extensions.KHR_materials_ior.ior: {v} is not an IOR from 1 to 10 that we render; using {IOR}"
+                    ));
+                    IOR
+                }
+            },
+        };
         if let Some(exts) = m.get("extensions").and_then(Value::as_object) {
             for name in exts.keys() {
-                if name != "KHR_materials_emissive_strength" {
+                if !["KHR_materials_emissive_strength", "KHR_materials_ior"]
+                    .contains(&name.as_str())
+                {
                     warnings.push(format!(
                         "materials[{i}].extensions.{name}: not rendered yet; shaded by its pbrMetallicRoughness factors alone"
                     ));
@@ -464,6 +480,7 @@ fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
             roughness: f("roughnessFactor", 1.0),
             emission: rgb(m.get("emissiveFactor"), [0.0; 3]).map(|e| e * strength),
             surface: Surface::Principled,
+            ior,
         });
     }
     out

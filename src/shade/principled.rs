@@ -7,8 +7,9 @@
 //! - metal, weight m: GGX single scattering times Schlick's Fresnel from
 //!   F0 = C (F82 tint with a white tint), times the coloured multiscatter
 //!   factor 1 + F_ms (1 − E)/E with F_ss = C + (1 − C)/21;
-//! - dielectric specular, weight 1 − m: GGX times the exact Fresnel of IOR
-//!   1.5 (F0 = 0.04, remapped onto itself), times the multiscatter factor
+//! - dielectric specular, weight 1 − m: GGX times the exact Fresnel of the
+//!   material's IOR (1.5 without KHR_materials_ior: F0 = 0.04; remapped
+//!   onto itself at the default Specular IOR Level), times the multiscatter factor
 //!   with F_ss = Kulla and Conty's fit (η − 1)/(4.08567 + 1.00071 η);
 //! - Lambert diffuse, weight (1 − m) C (1 − A(μ)), where A is the specular
 //!   layer's albedo, E(1 + F_ms (1 − E)/E) · mix(F0, 1, s(ρ, μ)), s the mean
@@ -39,6 +40,10 @@ pub struct Material {
     pub emission: [f64; 3],
     /// Which closure shades the surface.
     pub surface: Surface,
+    /// The dielectric layer's index of refraction: KHR_materials_ior's
+    /// `ior`, which Blender's importer sets as the Principled BSDF's IOR
+    /// ([`IOR`], 1.5, without the extension).
+    pub ior: f64,
 }
 
 /// Which of Cycles' closures shades a surface.
@@ -64,6 +69,7 @@ impl Default for Material {
             roughness: 1.0,
             emission: [0.0; 3],
             surface: Surface::Principled,
+            ior: IOR,
         }
     }
 }
@@ -168,6 +174,8 @@ pub struct ViewSetup {
     /// dielectric lobe.
     metal_ms: [f64; 3],
     dielectric_ms: f64,
+    /// The dielectric layer's IOR.
+    ior: f64,
     /// Diffuse weight / π per channel.
     diffuse: [f64; 3],
 }
@@ -189,6 +197,7 @@ impl Material {
             roughness: 0.0,
             emission: [0.0; 3],
             surface: Surface::Diffuse,
+            ior: IOR,
         }
     }
 
@@ -208,6 +217,7 @@ impl Material {
     /// (and IOR), so that [`Prepared::setup`] only interpolates in μ.
     pub fn prepare(&self, model: Model) -> Prepared {
         let alpha = self.alpha();
+        let ior = self.ior;
         let n_e = (ggx::TABLE_SIZE - 1) as f64;
         let mut e_row = [0.0; ggx::TABLE_SIZE];
         let mut s_row = [0.0; S_SIZE];
@@ -217,7 +227,7 @@ impl Material {
             }
             let n_s = (S_SIZE - 1) as f64;
             for (k, v) in s_row.iter_mut().enumerate() {
-                *v = fresnel_factor(k as f64 / n_s, alpha, IOR);
+                *v = fresnel_factor(k as f64 / n_s, alpha, ior);
             }
         }
         let f0_metal = self.base_color.map(|c| c.clamp(0.0, 1.0));
@@ -234,7 +244,8 @@ impl Material {
             f0_metal,
             base: self.base_color.map(|c| c.max(0.0)),
             fms_metal: f0_metal.map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
-            fms_dielectric: ggx::multiscatter_fms(e_avg, dielectric_fss(IOR)),
+            fms_dielectric: ggx::multiscatter_fms(e_avg, dielectric_fss(ior)),
+            ior,
             e_row: SmoothRow::new(e_row),
             s_row,
         }
@@ -250,6 +261,8 @@ pub struct Prepared {
     model: Model,
     alpha: f64,
     pub(crate) metallic: f64,
+    /// The dielectric layer's IOR.
+    pub(crate) ior: f64,
     /// Weight of the dielectric specular layer: 1 for the Principled BSDF,
     /// 0 for a Diffuse BSDF (metallic 0 too), whose Lambert layer then
     /// reflects the whole base colour.
@@ -263,7 +276,7 @@ pub struct Prepared {
     /// E(μ) for this α, through its nodes at μ = k/31 (the bilinear
     /// table's values there).
     e_row: SmoothRow<{ ggx::TABLE_SIZE }>,
-    /// s(μ) at μ = k/15 for this α and IOR 1.5 (exact trilinear-table
+    /// s(μ) at μ = k/15 for this α and IOR (exact trilinear-table
     /// values), read linearly.
     s_row: [f64; S_SIZE],
 }
@@ -365,7 +378,7 @@ impl Prepared {
     #[inline]
     pub fn setup(&self, mu: f64) -> ViewSetup {
         let (alpha, metallic, f0_metal) = (self.alpha, self.metallic, self.f0_metal);
-        let f0 = fresnel::f0_from_ior(IOR);
+        let f0 = fresnel::f0_from_ior(self.ior);
         let (metal_ms, dielectric_ms, diffuse_weight) = match self.model {
             Model::Principled => {
                 let e = self.e_row.at(mu);
@@ -394,7 +407,7 @@ impl Prepared {
             Model::Blinn { .. } => (
                 [1.0; 3],
                 self.dielectric,
-                1.0 - fresnel::dielectric(mu, IOR) * self.dielectric,
+                1.0 - fresnel::dielectric(mu, self.ior) * self.dielectric,
             ),
         };
         ViewSetup {
@@ -404,6 +417,7 @@ impl Prepared {
             f0_metal,
             metal_ms,
             dielectric_ms,
+            ior: self.ior,
             diffuse: self
                 .base
                 .map(|c| (1.0 - metallic) * c * diffuse_weight * FRAC_1_PI),
@@ -429,7 +443,7 @@ impl Prepared {
             return None;
         }
         let (alpha, metallic) = (self.alpha, self.metallic);
-        let f0 = fresnel::f0_from_ior(IOR);
+        let f0 = fresnel::f0_from_ior(self.ior);
         let (mut e, mut lost) = ([0.0; 4], [0.0; 4]);
         for k in 0..4 {
             e[k] = self.e_row.at(nv[k]);
@@ -473,7 +487,7 @@ impl Prepared {
         }
         let mut diel = [0.0; 4];
         for k in 0..4 {
-            diel[k] = (1.0 - metallic) * fresnel::dielectric(hl[k], IOR) * dielectric_ms[k];
+            diel[k] = (1.0 - metallic) * fresnel::dielectric(hl[k], self.ior) * dielectric_ms[k];
         }
         let mut specular = [[0.0; 4]; 3];
         for c in 0..3 {
@@ -523,7 +537,7 @@ impl ViewSetup {
                 (exponent + 2.0) / (2.0 * PI) * nh.max(0.0).powf(exponent) / (4.0 * nv)
             }
         };
-        let diel = (1.0 - self.metallic) * fresnel::dielectric(hl, IOR) * self.dielectric_ms;
+        let diel = (1.0 - self.metallic) * fresnel::dielectric(hl, self.ior) * self.dielectric_ms;
         let mut specular = [0.0; 3];
         for c in 0..3 {
             let metal = self.metallic * fresnel::schlick(self.f0_metal[c], hl) * self.metal_ms[c];
@@ -562,13 +576,13 @@ mod tests {
     /// is 8.1e-4 off; at 3/31 7.2e-4 against 2.8e-4).
     /// Four points at once ([`Prepared::eval_cos_split4`]) are the four
     /// one at a time (`setup` then `eval_cos_split`), to the bit, for
-    /// metals, dielectrics and blends, over roughness, lit and unlit
+    /// metals, dielectrics (IOR 1.5 and 2.2) and blends (1.5 and 1.33), over roughness, lit and unlit
     /// cosines; the cos^k model has no four-at-once path.
     #[test]
     fn four_points_at_once_are_four_one_at_a_time() {
         let mut rng = crate::test_rng::XorShift::new(0x51D_F00D);
         let mut checked = 0;
-        for metallic in [0.0, 0.4, 1.0] {
+        for (metallic, ior) in [(0.0, IOR), (0.0, 2.2), (0.4, IOR), (0.4, 1.33), (1.0, IOR)] {
             for r in [0.02, 0.1, 0.35, 0.8, 1.0] {
                 let m = Material {
                     base_color: [0.8, 0.5, 0.2],
@@ -576,6 +590,7 @@ mod tests {
                     roughness: r,
                     emission: [0.0; 3],
                     surface: Surface::Principled,
+                    ior,
                 };
                 let p = m.prepare(Model::Principled);
                 for _ in 0..200 {
@@ -598,13 +613,14 @@ mod tests {
                 }
             }
         }
-        assert_eq!(checked, 3 * 5 * 200 * 4);
+        assert_eq!(checked, 5 * 5 * 200 * 4);
         let blinn = Material {
             base_color: [0.8; 3],
             metallic: 0.0,
             roughness: 0.3,
             emission: [0.0; 3],
             surface: Surface::Principled,
+            ior: IOR,
         }
         .prepare(Model::Blinn { exponent: 20.0 });
         assert!(blinn
@@ -624,6 +640,7 @@ mod tests {
                 roughness: rho,
                 emission: [0.0; 3],
                 surface: Surface::Principled,
+                ior: IOR,
             };
             let p = m.prepare(Model::Principled);
             for k in 0..ggx::TABLE_SIZE {
@@ -688,6 +705,7 @@ mod tests {
             roughness: 0.5,
             emission: [0.0; 3],
             surface: Surface::Principled,
+            ior: IOR,
         };
         for theta_o in [0.2f64, 0.8, 1.2] {
             let v = dir(theta_o, 0.0);
@@ -715,6 +733,7 @@ mod tests {
             roughness: 0.4,
             emission: [0.0; 3],
             surface: Surface::Principled,
+            ior: IOR,
         };
         let (l, v) = (dir(0.7, 0.3), dir(0.7, 2.5));
         let (a, b) = (eval(&m, l, v), eval(&m, v, l));
@@ -749,6 +768,7 @@ mod tests {
             roughness: 0.3,
             emission: [0.0; 3],
             surface: Surface::Principled,
+            ior: IOR,
         };
         let s = m.setup(Model::Principled, 1.0);
         let w = s.diffuse[0] * PI;
