@@ -359,9 +359,9 @@ fn trims_at(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<[f64; 2]> {
 /// m of the mitre plane through the vertex, pointing out of the edge, per
 /// end (P0, P1). An end that is cut back (`trims`, another fillet or a
 /// corner patch there) or that no edge continues, or more than one, has
-/// none: an edge continues it within [`COLLINEAR_COS`] of a straight line,
-/// or within [`SOLE_CONTINUATION_COS`] when the two are all the vertex
-/// holds ([`sole_continuation`]). A tessellated curved edge (a hole's rim, a glyph's outline) is a
+/// none: an edge continues it within `COLLINEAR_COS` of a straight line,
+/// or within `SOLE_CONTINUATION_COS` when the two are all the vertex
+/// holds (`sole_continuation`). A tessellated curved edge (a hole's rim, a glyph's outline) is a
 /// run of short straight fillets turning by a few degrees at each vertex;
 /// each cut square to its own edge, they left a wedge uncovered on the
 /// outer side of the turn and covered one twice on the inner side. Cut on
