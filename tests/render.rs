@@ -578,32 +578,29 @@ fn material_extensions_become_what_blender_builds() {
         "KHR_materials_emissive_strength": { "emissiveStrength": 4.0 },
         "KHR_materials_clearcoat": { "clearcoatFactor": 1.0 },
     });
+    let warned = |scene: &edgeflux::render::scene::Scene, what: &str, says: &str| {
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains(what) && w.contains(says))
+    };
     let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
     let m = &scene.materials[0];
     assert_eq!(m.ior, 2.2);
     assert_eq!(m.emission, [2.0, 1.0, 0.0]);
     assert!(
-        scene
-            .warnings
-            .iter()
-            .any(|w| w.contains("KHR_materials_clearcoat") && w.contains("not rendered")),
+        warned(&scene, "KHR_materials_clearcoat", "not rendered"),
         "{:?}",
         scene.warnings
     );
-    assert!(!scene
-        .warnings
-        .iter()
-        .any(|w| w.contains("KHR_materials_ior")));
+    assert!(!warned(&scene, "KHR_materials_ior", ""));
 
     let material = loaded.document.json.pointer_mut("/materials/0").unwrap();
     material["extensions"] = serde_json::json!({ "KHR_materials_ior": { "ior": 0.5 } });
     let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
     assert_eq!(scene.materials[0].ior, edgeflux::shade::principled::IOR);
     assert!(
-        scene
-            .warnings
-            .iter()
-            .any(|w| w.contains("KHR_materials_ior.ior") && w.contains("0.5")),
+        warned(&scene, "KHR_materials_ior.ior", "0.5"),
         "{:?}",
         scene.warnings
     );

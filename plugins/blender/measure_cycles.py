@@ -36,6 +36,16 @@ import numpy as np  # noqa: E402
 from edgeflux_blender import metrics, render  # noqa: E402
 
 
+def ortho_camera_above(scene, scale):
+    """An orthographic camera 5 above the origin looking straight down,
+    `scale` wide: it sees only the middle of a plane at z = 0."""
+    bpy.ops.object.camera_add(location=(0.0, 0.0, 5.0))
+    cam = bpy.context.object
+    cam.data.type = "ORTHO"
+    cam.data.ortho_scale = scale
+    scene.camera = cam
+
+
 def glossy_plane(rho, distribution, path):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
@@ -54,11 +64,7 @@ def glossy_plane(rho, distribution, path):
     plane.data.materials.append(mat)
     bpy.ops.object.light_add(type="POINT", location=(0.6, 0.0, 3.0))
     bpy.context.object.data.energy = 100.0
-    bpy.ops.object.camera_add(location=(0.0, 0.0, 5.0))
-    cam = bpy.context.object
-    cam.data.type = "ORTHO"
-    cam.data.ortho_scale = 0.2
-    scene.camera = cam
+    ortho_camera_above(scene, 0.2)
     render.configure(scene, 8, 8, 4, 1)
     render.render_to(scene, path)
     return metrics.read_exr_rgb(path)[..., 0]
@@ -148,11 +154,7 @@ def default_surface():
         slots = [None if m is None else m.name for m in plane.data.materials]
         bpy.ops.object.light_add(type="SUN", rotation=(tilt, 0.0, 0.0))
         bpy.context.object.data.energy = 1.0
-        bpy.ops.object.camera_add(location=(0.0, 0.0, 5.0))
-        cam = bpy.context.object
-        cam.data.type = "ORTHO"
-        cam.data.ortho_scale = 0.5
-        scene.camera = cam
+        ortho_camera_above(scene, 0.5)
         render.configure(scene, 8, 8, 16, 1)
         path = os.path.join(tmp, "plane.exr")
         render.render_to(scene, path)
