@@ -88,13 +88,14 @@ const COLLINEAR_COS: f64 = 0.94;
 const SOLE_CONTINUATION_COS: f64 = 0.5;
 
 /// The edge that continues edge `i`'s end `end` when the two are all that
-/// vertex holds ([`SOLE_CONTINUATION_COS`]): the other end's id.
+/// vertex holds ([`SOLE_CONTINUATION_COS`]): the other end's id, and that
+/// edge's direction away from the vertex.
 fn sole_continuation(
     edges: &[WorldEdge],
     by_vertex: &EndsByVertex,
     i: usize,
     end: usize,
-) -> Option<u32> {
+) -> Option<(u32, DVec3)> {
     let (lo, hi) = by_vertex.run_of[2 * i + end];
     if hi - lo != 2 {
         return None;
@@ -109,7 +110,7 @@ fn sole_continuation(
     let far = if id % 2 == 0 { f.p1 } else { f.p0 };
     let d_out = (p - other_end).try_normalize()?;
     let d_on = (far - p).try_normalize()?;
-    (d_out.dot(d_on) > SOLE_CONTINUATION_COS).then_some(id)
+    (d_out.dot(d_on) > SOLE_CONTINUATION_COS).then_some((id, d_on))
 }
 
 /// The edge pass's outputs.
@@ -329,7 +330,7 @@ fn trims_at(edges: &[WorldEdge], by_vertex: &EndsByVertex) -> Vec<[f64; 2]> {
             for (end, (p, other_end)) in [(e.p0, e.p1), (e.p1, e.p0)].into_iter().enumerate() {
                 let dir = (other_end - p) / len.max(1e-300);
                 let (lo, hi) = run_of[2 * i + end];
-                let mitred = sole_continuation(edges, by_vertex, i, end);
+                let mitred = sole_continuation(edges, by_vertex, i, end).map(|(id, _)| id);
                 for &id in &ends[lo as usize..hi as usize] {
                     let (j, jend) = (id as usize / 2, id % 2);
                     if j == i || mitred == Some(id) {
@@ -398,11 +399,8 @@ pub fn mitres_at(
                 });
                 let next = match (continuing.next(), continuing.next()) {
                     (Some(one), None) => Some(one),
-                    (None, _) => sole_continuation(edges, by_vertex, i, end).and_then(|id| {
-                        let f = &edges[id as usize / 2];
-                        let far = if id % 2 == 0 { f.p1 } else { f.p0 };
-                        Some(((far - p).try_normalize()?, f.faces))
-                    }),
+                    (None, _) => sole_continuation(edges, by_vertex, i, end)
+                        .map(|(id, d_on)| (d_on, edges[id as usize / 2].faces)),
                     _ => None,
                 };
                 if let Some((d_on, next_faces)) = next {
