@@ -1262,10 +1262,7 @@ fn draw_edge<'a>(
         }
         // The face strips the fillet replaces, seen from their front.
         let strip = e.radius * half.tan();
-        let nb = normal(phi1);
-        let into_a = sign * -(e.w);
-        let into_b = sign * -((e.u - e.u.dot(nb) * nb).normalize_or_zero());
-        for (face_normal, into) in [(e.u, into_a), (nb, into_b)] {
+        for (face_normal, into) in crate::render::strips::face_strips(e) {
             if face_normal.dot(view) <= 0.0 {
                 continue;
             }

@@ -47,6 +47,7 @@ use super::scene::{Projection, Scene};
 use crate::shade::principled::Prepared;
 
 use super::coverage::{self, CoverTri, HalfPlane};
+use super::strips::FaceStrips;
 
 /// Pixels per side of a raster tile.
 const TILE: usize = 16;
@@ -89,6 +90,11 @@ pub struct FaceBuffers {
     pub normal: Vec<[f32; 3]>,
     /// 1 + the triangle covering most of the pixel's samples; 0 for none.
     pub face_id: Vec<u32>,
+    /// Mean radiance of the pixel's samples that land in the face strips
+    /// the fillets replace (`strips`), each shaded at its own position;
+    /// None where no sample did. The composite takes the strips' light
+    /// away at this radiance.
+    pub strip_radiance: Vec<Option<[f32; 3]>>,
     /// Per pixel, which of the pixels holding their base samples it is
     /// (its samples start at that number × base² in `sample_tri` and
     /// `sample_depth`), or `u32::MAX` for a pixel where no sample sees
@@ -400,6 +406,37 @@ fn screen_triangles(scene: &Scene, cull: bool) -> Vec<ScreenTri> {
 /// nothing.
 type ShadedSample = Option<(Shaded, u32, f64)>;
 
+/// The light of a pixel's samples that land in the face strips the fillets
+/// replace ([`FaceStrips::cut_away`]), each shaded at its own position.
+/// Pixels shaded smooth (`smooth`) are not asked: there the strips are as
+/// bright as the rest of the pixel, which the composite takes for them
+/// when no sample tells otherwise.
+#[derive(Clone, Copy, Debug, Default)]
+struct StripLight {
+    rgb: [f64; 3],
+    count: usize,
+}
+
+impl StripLight {
+    fn of_set(strips: &FaceStrips, shaded: &[ShadedSample]) -> StripLight {
+        let mut out = StripLight::default();
+        for (s, id, _) in shaded.iter().flatten() {
+            if strips.cut_away(*id, s.hit) {
+                for c in 0..3 {
+                    out.rgb[c] += s.rgb[c];
+                }
+                out.count += 1;
+            }
+        }
+        out
+    }
+
+    /// Their mean radiance, if any sample landed in a strip.
+    fn mean(&self) -> Option<[f32; 3]> {
+        (self.count > 0).then(|| self.rgb.map(|v| (v / self.count as f64) as f32))
+    }
+}
+
 /// One shaded sample.
 #[derive(Clone)]
 struct Shaded {
@@ -411,6 +448,8 @@ struct Shaded {
     /// spot light's cone ends here as sharply as a shadow may).
     facing: u64,
     normal: DVec3,
+    /// The shaded point, for the strips' light ([`StripLight`]).
+    hit: DVec3,
 }
 
 /// What a pixel's base samples agreed on about the lights (the first 64):
@@ -449,6 +488,7 @@ struct Shader<'a> {
     scene: &'a Scene,
     bvh: &'a Bvh,
     prepared: &'a [Prepared],
+    strips: &'a FaceStrips,
 }
 
 /// Shade triangle `tri` where the ray through (x, y) meets it.
@@ -602,6 +642,7 @@ fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded
         scene,
         bvh,
         prepared,
+        ..
     } = sh;
     let cam = &scene.camera;
     let (o, d) = cam.ray(x, y);
@@ -692,6 +733,7 @@ fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded
         lit,
         facing,
         normal: n,
+        hit,
     }
 }
 
@@ -1067,6 +1109,7 @@ struct PixelOut {
     depth: f32,
     normal: [f32; 3],
     face_id: u32,
+    strip: Option<[f32; 3]>,
 }
 
 /// A pixel crossed by geometry edges or a shadow boundary, with exact
@@ -1188,6 +1231,7 @@ fn exact_pixel(
             depth: f32::INFINITY,
             normal: [0.0; 3],
             face_id: 0,
+            strip: None,
         });
     }
     let nm = normal.try_normalize().unwrap_or(DVec3::ZERO);
@@ -1197,6 +1241,7 @@ fn exact_pixel(
         depth: depth as f32,
         normal: [nm.x as f32, nm.y as f32, nm.z as f32],
         face_id,
+        strip: StripLight::of_set(sh.strips, samples).mean(),
     })
 }
 
@@ -1341,6 +1386,7 @@ struct TileResult {
     depth: Vec<f32>,
     normal: Vec<[f32; 3]>,
     face_id: Vec<u32>,
+    strip: Vec<Option<[f32; 3]>>,
     sample_tri: Vec<u32>,
     sample_depth: Vec<f32>,
     refined: usize,
@@ -1356,14 +1402,22 @@ pub fn render_faces(
     sampling: Sampling,
     progress: &indicatif::ProgressBar,
 ) -> FaceBuffers {
+    let cam = &scene.camera;
+    let (width, height) = (cam.width, cam.height);
+    let screen = screen_triangles(scene, true);
+    let mut on_screen = vec![false; scene.triangles.len()];
+    for st in &screen {
+        on_screen[st.id as usize] = true;
+    }
+    // The face strips the fillets replace, for the composite (its faces
+    // less the strips' light, `FaceBuffers::strip_radiance`).
+    let strips = FaceStrips::build(scene, &on_screen);
     let sh = Shader {
         scene,
         bvh,
         prepared,
+        strips: &strips,
     };
-    let cam = &scene.camera;
-    let (width, height) = (cam.width, cam.height);
-    let screen = screen_triangles(scene, true);
     let tiles_x = width.div_ceil(TILE);
     let tiles_y = height.div_ceil(TILE);
     // Bin in triangle order, so each tile's list is sorted.
@@ -1396,6 +1450,7 @@ pub fn render_faces(
             depth: vec![f32::INFINITY; w * h],
             normal: vec![[0.0; 3]; w * h],
             face_id: vec![0; w * h],
+            strip: vec![None; w * h],
             sample_tri: vec![u32::MAX; w * h * n0 * n0],
             sample_depth: vec![f32::INFINITY; w * h * n0 * n0],
             refined: 0,
@@ -1504,6 +1559,11 @@ pub fn render_faces(
                     })
                     .collect();
                 let mut n = n0;
+                // The strips' light from the samples shaded at their own
+                // positions (the base ones, or the fine ones at a shadow
+                // boundary), not from the fine samples that take their
+                // triangle's mean.
+                let mut strip = StripLight::of_set(&strips, &shaded);
                 let agreed = KnownLights::agreed(&shaded);
                 let shadow_mixed = shadow_boundary(&shaded);
                 let steep_pixel = steep(&shaded);
@@ -1533,6 +1593,7 @@ pub fn render_faces(
                         r.depth[local] = parts.depth;
                         r.normal[local] = parts.normal;
                         r.face_id[local] = parts.face_id;
+                        r.strip[local] = parts.strip;
                         continue;
                     }
                 }
@@ -1540,6 +1601,7 @@ pub fn render_faces(
                     // A shadow boundary: shade every fine sample.
                     let fine = raster_pixel(&screen, bin, px, py, n1);
                     shaded = shade_fine(sh, set(&fine, n1), agreed);
+                    strip = StripLight::of_set(&strips, &shaded);
                     n = n1;
                     r.refined += 1;
                 } else if mixed && n1 > n0 {
@@ -1613,6 +1675,7 @@ pub fn render_faces(
                 let nm = nsum.try_normalize().unwrap_or(DVec3::ZERO);
                 r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
                 r.face_id[local] = best + 1;
+                r.strip[local] = strip.mean();
             }
         }
         progress.inc(1);
@@ -1634,6 +1697,7 @@ pub fn render_faces(
         depth: vec![0.0; width * height],
         normal: vec![[0.0; 3]; width * height],
         face_id: vec![0; width * height],
+        strip_radiance: vec![None; width * height],
         samples_at: vec![u32::MAX; width * height],
         sample_tri: Vec::new(),
         sample_depth: Vec::new(),
@@ -1650,10 +1714,11 @@ pub fn render_faces(
         .zip(out.depth.par_chunks_mut(rows))
         .zip(out.normal.par_chunks_mut(rows))
         .zip(out.face_id.par_chunks_mut(rows))
+        .zip(out.strip_radiance.par_chunks_mut(rows))
         .zip(out.samples_at.par_chunks_mut(rows))
         .enumerate()
         .map(
-            |(ty, (((((radiance, coverage), depth), normal), face_id), samples_at))| {
+            |(ty, ((((((radiance, coverage), depth), normal), face_id), strip), samples_at))| {
                 let (mut refined, mut smooth) = (0, 0);
                 let (mut tris, mut depths) = (Vec::new(), Vec::new());
                 let mut held = 0u32;
@@ -1671,6 +1736,7 @@ pub fn render_faces(
                             depth[g] = t.depth[l];
                             normal[g] = t.normal[l];
                             face_id[g] = t.face_id[l];
+                            strip[g] = t.strip[l];
                             // The samples, only where one sees a triangle.
                             let samples = &t.sample_tri[l * ns..(l + 1) * ns];
                             if samples.iter().any(|&id| id != u32::MAX) {
@@ -1779,6 +1845,9 @@ pub(crate) mod tests {
         files
     }
 
+    /// The strips of a shader that tests without them.
+    static NO_STRIPS: FaceStrips = FaceStrips::EMPTY;
+
     /// A fixture scene's shader, its screen triangles (back faces of closed
     /// solids left out, as the face pass does) and the list of them all,
     /// every pixel's candidates in the tests that raster pixel by pixel.
@@ -1792,6 +1861,7 @@ pub(crate) mod tests {
                 scene,
                 bvh,
                 prepared,
+                strips: &NO_STRIPS,
             },
             screen,
             all,

@@ -3,10 +3,13 @@
 //! Stages: [`scene`] builds the world-space scene (camera, lights,
 //! materials, annotated edges, and the closed [`solids`] whose back faces
 //! no camera ray reaches first) → [`bvh`] for shadow rays → [`face`], the
-//! rasterised, supersampled face pass (without those back faces) → [`crate::edge_pass`], the fillets
-//! as a luminous wireframe → the composite `edge + face × (1 − cut /
-//! face.A)`, cut the pixel area of the face strips the fillets replace
-//! (plus the fillets' diffuse light, which the edge layer leaves out) →
+//! rasterised, supersampled face pass (without those back faces), which
+//! also tells the light of the face [`strips`] the fillets replace →
+//! [`crate::edge_pass`], the fillets as a luminous wireframe → the
+//! composite: the edge layer plus the faces less those strips, of pixel
+//! area `cut` ([`faces_left`]: `face − cut × strip radiance`, or
+//! `face × (1 − cut / face.A)` where no face sample fell in a strip),
+//! plus the fillets' diffuse light, which the edge layer leaves out →
 //! [`output`]: a multi-layer EXR and PNG previews.
 
 pub mod bvh;
@@ -15,6 +18,7 @@ pub mod face;
 pub mod output;
 pub mod scene;
 pub mod solids;
+pub mod strips;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -170,6 +174,38 @@ fn progress_bar(quiet: bool, label: &'static str) -> indicatif::ProgressBar {
     bar
 }
 
+/// What the composite keeps of a pixel's faces: their light (`radiance`,
+/// premultiplied by their `coverage` of the pixel) less the face strips
+/// the fillets replace, of pixel area `cut` (which lies inside that
+/// coverage), and the fraction of their coverage kept.
+///
+/// The strips' light is their area times their own radiance, which the
+/// face samples that landed in them tell (`strip`): ∫_pixel L − cut · L̄_strips.
+/// Where no sample landed in them, the strips are taken to be as bright
+/// as the faces' mean over the pixel, and the fraction 1 − cut / coverage
+/// of the light stays (where the faces cover the whole pixel this is the
+/// issue's face × (1 − A); at a silhouette the strips are the whole of the
+/// face's part of the pixel, and nothing of it must stay).
+pub fn faces_left(
+    radiance: [f32; 3],
+    coverage: f32,
+    cut: f32,
+    strip: Option<[f32; 3]>,
+) -> ([f32; 3], f32) {
+    let kept = if coverage > 0.0 {
+        (1.0 - cut / coverage).max(0.0)
+    } else {
+        1.0
+    };
+    let left = match strip {
+        Some(strip) if cut > 0.0 && kept > 0.0 => {
+            std::array::from_fn(|c| (radiance[c] - cut * strip[c]).max(0.0))
+        }
+        _ => radiance.map(|v| v * kept),
+    };
+    (left, kept)
+}
+
 /// Render a loaded document. An unannotated input is annotated in memory
 /// with the default settings (reported in the summary).
 pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
@@ -224,21 +260,15 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     let mut composite = vec![[0.0f32; 3]; n];
     let mut composite_alpha = vec![0.0f32; n];
     for i in 0..n {
-        // The face layer is premultiplied by the faces' coverage of the
-        // pixel, and `cut` is the pixel area of the face strips the fillets
-        // replace, which lies inside that coverage: what is left of the
-        // faces is the fraction 1 − cut / coverage of their light. (Where
-        // the faces cover the whole pixel this is the issue's
-        // face × (1 − A); at a silhouette the strips are the whole of the
-        // face's part of the pixel, and nothing of it must stay.)
         let coverage = face.coverage[i];
-        let kept = if coverage > 0.0 {
-            (1.0 - edge.cut[i] / coverage).max(0.0)
-        } else {
-            1.0
-        };
+        let (faces_left, kept) = faces_left(
+            face.radiance[i],
+            coverage,
+            edge.cut[i],
+            face.strip_radiance[i],
+        );
         for c in 0..3 {
-            composite[i][c] = edge.radiance[i][c] + edge.diffuse[i][c] + face.radiance[i][c] * kept;
+            composite[i][c] = edge.radiance[i][c] + edge.diffuse[i][c] + faces_left[c];
         }
         composite_alpha[i] = (coverage * kept + edge.coverage[i]).min(1.0);
     }
@@ -379,4 +409,32 @@ pub fn render_file(
     let frame = render(&loaded, options)?;
     let written = write_frame(&frame, out, options)?;
     Ok((frame.summary, written))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::faces_left;
+
+    /// The faces keep their light less the strips' area times the strips'
+    /// own radiance when samples told it; else the pixel's mean stands for
+    /// the strips; never below zero.
+    #[test]
+    fn the_composite_takes_away_the_strips_at_their_own_radiance() {
+        // Whole pixel covered at radiance 2 on average, a strip of 0.25 of
+        // it at 6 (a glint along the edge): 2 − 0.25 × 6 = 0.5 stays,
+        // where the mean would keep 2 × 0.75 = 1.5.
+        let (left, kept) = faces_left([2.0; 3], 1.0, 0.25, Some([6.0, 0.0, 2.0]));
+        assert_eq!(left, [0.5, 2.0, 1.5]);
+        assert_eq!(kept, 0.75);
+        assert_eq!(faces_left([2.0; 3], 1.0, 0.25, None).0, [1.5; 3]);
+        // A silhouette: the faces cover half the pixel (radiance 1 there,
+        // 0.5 premultiplied), all of it strips: nothing stays either way.
+        assert_eq!(faces_left([0.5; 3], 0.5, 0.5, Some([1.0; 3])).0, [0.0; 3]);
+        assert_eq!(faces_left([0.5; 3], 0.5, 0.5, None).0, [0.0; 3]);
+        // No strip in the pixel: the faces whole, even if a sample (of a
+        // strip the edge pass found hidden) landed in one.
+        assert_eq!(faces_left([0.5; 3], 1.0, 0.0, Some([9.0; 3])).0, [0.5; 3]);
+        // Strips brighter than the samples made the rest: clamped at zero.
+        assert_eq!(faces_left([1.0; 3], 1.0, 0.5, Some([4.0; 3])).0, [0.0; 3]);
+    }
 }
