@@ -83,8 +83,11 @@ enum Command {
     /// OUT.exr has layers face (R, G, B), edge (R, G, B, A = the fillets'
     /// coverage) and composite (R, G, B, A = object coverage), scene-linear,
     /// ZIP-compressed, and depth.Z, normal.X/Y/Z, faceid, edgeid. The
-    /// composite is edge + face × (1 − cut / face coverage), cut being the
-    /// pixel area of the face strips the fillets replace: edge + face ×
+    /// composite is edge + face − cut × (the strips' radiance), cut being
+    /// the pixel area of the face strips the fillets replace and their
+    /// radiance that of the face samples landing in them (so a glint along
+    /// an edge goes with the strip it lies in); where no sample landed in
+    /// one, edge + face × (1 − cut / face coverage): edge + face ×
     /// (1 − edge.A) inside a face, and no face light left where a fillet
     /// rounds off a silhouette.
     ///
