@@ -2,7 +2,9 @@
 //! pass: which of its samples the bevel cuts away.
 //!
 //! A fillet of radius r on an edge turning by θ meets its two faces along
-//! tangent lines r·tan(θ/2) from the sharp edge (physics.md §1); the strip
+//! tangent lines r·tan(θ/2) from the sharp edge (its axis lies r/cos(θ/2)
+//! from the edge on the bisector, and the tangent points' feet r·tan(θ/2)
+//! along each face, as `splat::draw_edge` draws them); the strip
 //! of each face between the edge and its tangent line is not there on the
 //! bevelled part. The composite takes the edge pass's exact area of those
 //! strips in each pixel (`EdgeBuffers::cut`) and, from the face samples
