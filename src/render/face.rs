@@ -1559,11 +1559,10 @@ pub fn render_faces(
                     })
                     .collect();
                 let mut n = n0;
-                // The strips' light from the samples shaded at their own
-                // positions (the base ones, or the fine ones at a shadow
-                // boundary), not from the fine samples that take their
-                // triangle's mean.
-                let mut strip = StripLight::of_set(&strips, &shaded);
+                // The strips' light comes from samples shaded at their own
+                // positions: at a geometry edge the base ones, not the fine
+                // samples that take their triangle's mean (set below).
+                let mut strip_of_base = None;
                 let agreed = KnownLights::agreed(&shaded);
                 let shadow_mixed = shadow_boundary(&shaded);
                 let steep_pixel = steep(&shaded);
@@ -1601,7 +1600,6 @@ pub fn render_faces(
                     // A shadow boundary: shade every fine sample.
                     let fine = raster_pixel(&screen, bin, px, py, n1);
                     shaded = shade_fine(sh, set(&fine, n1), agreed);
-                    strip = StripLight::of_set(&strips, &shaded);
                     n = n1;
                     r.refined += 1;
                 } else if mixed && n1 > n0 {
@@ -1610,6 +1608,7 @@ pub fn render_faces(
                     // samples (or, for a triangle no base sample saw,
                     // its shading at its first fine sample).
                     let fine = raster_pixel(&screen, bin, px, py, n1);
+                    strip_of_base = Some(StripLight::of_set(&strips, &shaded));
                     let mut by_triangle: Vec<(u32, Shaded, usize)> = Vec::new();
                     for (s, id, _) in shaded.iter().flatten() {
                         match by_triangle.iter_mut().find(|t| t.0 == *id) {
@@ -1675,7 +1674,9 @@ pub fn render_faces(
                 let nm = nsum.try_normalize().unwrap_or(DVec3::ZERO);
                 r.normal[local] = [nm.x as f32, nm.y as f32, nm.z as f32];
                 r.face_id[local] = best + 1;
-                r.strip[local] = strip.mean();
+                r.strip[local] = strip_of_base
+                    .unwrap_or_else(|| StripLight::of_set(&strips, &shaded))
+                    .mean();
             }
         }
         progress.inc(1);

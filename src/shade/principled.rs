@@ -195,9 +195,8 @@ impl Material {
             base_color: [0.8; 3],
             metallic: 0.0,
             roughness: 0.0,
-            emission: [0.0; 3],
             surface: Surface::Diffuse,
-            ior: IOR,
+            ..Material::default()
         }
     }
 
