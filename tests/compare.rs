@@ -95,11 +95,16 @@ fn identical_images_pass_every_layer() {
             &"compare", &ours, &reference, &"--layer", &layer, &"--check",
         ]);
         assert!(out.status.success(), "{layer}: {}", show(&out));
-        assert!(
-            String::from_utf8_lossy(&out.stdout).contains("[pass]"),
-            "{}",
-            show(&out)
-        );
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains("[pass]"), "{}", show(&out));
+        // Band flux is an edge-layer measure: the other layers say so
+        // rather than that edge ids are missing (these files have none).
+        let band_line = if layer == "edge" {
+            "n/a (no edge ids"
+        } else {
+            "measured on the edge layer only"
+        };
+        assert!(stdout.contains(band_line), "{layer}: {}", show(&out));
     }
 }
 

@@ -403,6 +403,9 @@ pub fn format_comparison(c: &Comparison) -> String {
                 c.edge_ids_source.as_deref().unwrap_or("?")
             );
         }
+        None if c.layer != Layer::Edge => {
+            let _ = writeln!(s, "  per-edge band flux: measured on the edge layer only");
+        }
         None => {
             let _ = writeln!(s, "  per-edge band flux: n/a (no edge ids: neither an edgeid channel in ours nor a reference edge_ids.exr)");
         }
