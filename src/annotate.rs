@@ -186,6 +186,45 @@ impl Annotation {
     pub fn clamped(&self) -> usize {
         self.meshes.iter().map(|m| m.clamped).sum()
     }
+
+    /// A warning for each mesh where most of the edges given the default
+    /// radius (no radius in the extras) had it reduced to fit their faces:
+    /// the default is then too large for the mesh's parts (a relative
+    /// radius over an assembly merged into one mesh is taken from the whole
+    /// assembly's diagonal), and every such fillet came out as wide as its
+    /// faces allow rather than as the radius asked.
+    pub fn radius_warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for m in &self.meshes {
+            let by_default = m.edges.iter().filter(|e| e.flags & flags::FROM_EXTRAS == 0);
+            let (given, clamped) = by_default.fold((0usize, 0usize), |(n, c), e| {
+                (n + 1, c + usize::from(e.flags & flags::CLAMPED != 0))
+            });
+            if given == 0 || 2 * clamped <= given {
+                continue;
+            }
+            let asked = match self.options.radius {
+                RadiusSpec::Relative(f) => format!(
+                    "the default radius, {f} × the mesh's bounding-box diagonal = {:.4e},",
+                    m.default_radius
+                ),
+                RadiusSpec::Absolute(r) => format!("--radius {r}"),
+            };
+            let name = m
+                .name
+                .as_deref()
+                .map(|n| format!(" '{n}'"))
+                .unwrap_or_default();
+            out.push(format!(
+                "meshes[{}]{name}: {clamped} of {given} fillets were made narrower to fit their faces: \
+                 {asked} is too large for its parts, so those fillets are as wide as the faces allow; \
+                 give --radius in mesh units for one edge break everywhere (glTF's unit is the metre: \
+                 a machined edge break is about 0.0002 to 0.0005)",
+                m.mesh
+            ));
+        }
+        out
+    }
 }
 
 /// Read `extras.edgeflux_radius` from an object's extras, if present.

@@ -54,6 +54,7 @@ pub fn annotate_file(
     let loaded = load(input, read)?;
     let annotation = annotate(&loaded, options)?;
     let mut warnings = loaded.warnings.clone();
+    warnings.extend(annotation.radius_warnings());
     warnings.extend(write::write(
         &loaded.document,
         &annotation,

@@ -286,11 +286,14 @@ struct AnnotateArgs {
     /// the normals split.
     #[arg(long)]
     ignore_normals: bool,
-    /// Fillet radius in mesh units.
+    /// Fillet radius in mesh units (glTF's unit is the metre: a machined
+    /// edge break is about 0.0002 to 0.0005), the same on every part.
     #[arg(long, value_name = "LEN", conflicts_with = "radius_rel")]
     radius: Option<f64>,
     /// Fillet radius as a fraction of each mesh's bounding-box diagonal
-    /// [default: 0.005].
+    /// [default: 0.005]. For an assembly merged into one mesh that is the
+    /// whole assembly's diagonal: where most fillets then have to be made
+    /// narrower to fit their faces, annotate warns.
     #[arg(long, value_name = "F")]
     radius_rel: Option<f64>,
     /// Weld tolerance in mesh units [default: 1e-5 × the mesh's

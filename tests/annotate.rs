@@ -491,3 +491,43 @@ fn committed_fixtures_match_their_generators() {
     }
     assert!(checked >= 11, "checked {checked} fixtures");
 }
+
+/// A relative default radius over an assembly merged into one mesh comes
+/// from the whole assembly's diagonal: too large for its parts, so most
+/// fillets are clamped to their faces, and annotate says so (with the way
+/// out). A radius that fits them, or a single part, gets no such warning.
+#[test]
+fn a_default_radius_too_large_for_the_parts_is_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    run_ok(&[&"fixtures", &dir.path(), &"--assembly", &"10000"]);
+    let assembly = dir.path().join("assembly_10000.glb");
+    let out = dir.path().join("a.glb");
+    let narrower = "fillets were made narrower to fit their faces";
+    let o = run(&[&"annotate", &assembly, &"-o", &out]);
+    assert!(o.status.success(), "{}", show(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains(narrower) && stderr.contains("--radius"),
+        "{stderr}"
+    );
+    // The count in the warning is the summary's clamped count.
+    let clamped = String::from_utf8_lossy(&o.stdout)
+        .split(" radii clamped")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .map(str::to_owned)
+        .unwrap();
+    assert!(stderr.contains(&format!(": {clamped} of ")), "{stderr}");
+    for args in [
+        vec![assembly.clone(), "--radius".into(), "0.001".into()],
+        vec![fixture("parts/spur_gear.glb")],
+    ] {
+        let mut all: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"annotate"];
+        all.extend(args.iter().map(|a| a as &dyn AsRef<std::ffi::OsStr>));
+        all.extend([&"-o" as &dyn AsRef<std::ffi::OsStr>, &out]);
+        let o = run(&all);
+        assert!(o.status.success(), "{}", show(&o));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!stderr.contains(narrower), "{args:?}: {stderr}");
+    }
+}

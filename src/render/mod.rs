@@ -218,6 +218,7 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
         Some(s) => s,
         None => {
             let annotation = crate::annotate(loaded, &crate::AnnotateOptions::default())?;
+            warnings.extend(annotation.radius_warnings());
             annotation_to_stored(&annotation)
         }
     };
