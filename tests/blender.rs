@@ -28,7 +28,8 @@ fn result_line(out: &std::process::Output) -> Value {
 }
 
 /// suite.py check: plane against the analytic radiance (0.1%), fillet
-/// radius on the generated geometry (0.1%), every reference's recorded
+/// radius on the generated geometry (0.1%, also where fillets lie three
+/// radii apart and the measure must tell them apart), every reference's recorded
 /// noise (two seeds) below its bound, committed references current, and a
 /// fresh render of one scene within the recorded noise of its reference.
 #[test]
@@ -58,6 +59,11 @@ fn reference_harness_checks_itself() {
         report["plane"]["ok"].as_bool().unwrap(),
         "plane check: {}",
         report["plane"]
+    );
+    assert!(
+        report["close_fillets"]["ok"].as_bool().unwrap(),
+        "fillets three radii apart: {}",
+        report["close_fillets"]
     );
     let scenes = report["scenes"].as_object().unwrap();
     assert!(

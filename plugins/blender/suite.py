@@ -290,6 +290,55 @@ print("PLANE " + json.dumps({"max_rel": float(rel.max()), "mean_rel": float(rel.
         return r
 
 
+def check_close_fillets(tolerance=1e-3):
+    """fillets.measure_radius on a slab three radii thick, its four top and
+    four bottom edges filleted: each fillet must measure at its radius,
+    though the cut plane through an edge's midpoint also crosses the
+    fillet below or above it, within the reach the measure looks in (a
+    gear's tooth roots lie as close)."""
+    code = r'''
+import bpy, math, sys, json
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from edgeflux_blender import annotation as ann, fillets, render
+bpy.ops.wm.read_factory_settings(use_empty=True)
+r, thick = 0.02, 0.06
+bpy.ops.mesh.primitive_cube_add(size=1.0)
+slab = bpy.context.object
+for v in slab.data.vertices:
+    v.co.z = (v.co.z + 0.5) * thick
+slab.data.materials.append(bpy.data.materials.new("slab"))
+# The eight edges in glTF space ((x, y, z) there is Blender's (x, z, -y)).
+to_gltf = lambda p: (p[0], p[2], -p[1])
+p0, p1, na, nb = [], [], [], []
+for z, up in ((thick, 1.0), (0.0, -1.0)):
+    for a, b, out in (((-.5, -.5), (.5, -.5), (0, -1)), ((.5, -.5), (.5, .5), (1, 0)),
+                      ((.5, .5), (-.5, .5), (0, 1)), ((-.5, .5), (-.5, -.5), (-1, 0))):
+        p0.append(to_gltf((a[0], a[1], z))); p1.append(to_gltf((b[0], b[1], z)))
+        na.append(to_gltf((0.0, 0.0, up))); nb.append(to_gltf((out[0], out[1], 0.0)))
+n = len(p0)
+arrays = {"p0": np.array(p0, np.float32), "p1": np.array(p1, np.float32),
+          "normal_a": np.array(na, np.float32), "normal_b": np.array(nb, np.float32),
+          "radius": np.full(n, r, np.float32), "phi": np.tile(np.float32([0.0, math.pi / 2]), (n, 1)),
+          "flags": np.zeros(n, np.uint8), "faces": np.zeros((n, 2), np.uint32)}
+edges = ann.MeshEdges(0, slab.data.name, {"edge_count": n, "settings": {"weld_tolerance": 1e-6}}, arrays)
+slot = render.add_fillet_slot(slab)
+shading = fillets.shading_normals(slab.data, edges)
+fillets.apply_fillets(slab, edges, material_index=slot)
+fillets.bake_exact_fillets(slab, edges, shading, slot)
+error, measured = fillets.measure_radius(slab, edges, slot, all_edges=True)
+print("CLOSE " + json.dumps({"radius_relative_error": error, "edges_measured": measured, "edges": n}))
+'''
+    run = subprocess.run([sys.executable, "-c", code, HERE], capture_output=True, text=True)
+    line = next((l for l in run.stdout.splitlines() if l.startswith("CLOSE ")), None)
+    if run.returncode != 0 or line is None:
+        return {"ok": False, "error": (run.stdout + run.stderr)[-2000:]}
+    r = json.loads(line[6:])
+    r["tolerance"] = tolerance
+    r["ok"] = r["radius_relative_error"] <= tolerance and r["edges_measured"] == r["edges"]
+    return r
+
+
 def compare_dirs(fresh, committed, noise):
     """The fresh render against the committed one: each layer's relative
     RMSE within 1.5× what two seeds gave (√2 σ, plus a floor of 1e-6), and
@@ -334,8 +383,8 @@ def cmd_render(args):
 
 def cmd_check(args):
     scenes = load_scenes()
-    report = {"plane": check_plane(), "scenes": {}, "fresh": None}
-    ok = report["plane"]["ok"]
+    report = {"plane": check_plane(), "close_fillets": check_close_fillets(), "scenes": {}, "fresh": None}
+    ok = report["plane"]["ok"] and report["close_fillets"]["ok"]
     fresh_name = next((n for n, c in scenes.items() if c.get("fresh")), next(iter(scenes)))
     for name, cfg in scenes.items():
         directory, status = current_reference(name, cfg)

@@ -87,20 +87,25 @@ def weld(mesh, tolerance):
 SPLIT_NORMAL_ANGLE = math.radians(1.0)
 
 
+def corner_normals_and_positions(mesh):
+    """The imported mesh's corner (loop) normals, each corner's vertex index
+    and the vertex positions, as arrays (L, 3), (L,) and (V, 3)."""
+    n_loops = len(mesh.loops)
+    corner = np.zeros(n_loops * 3)
+    mesh.corner_normals.foreach_get("vector", corner)
+    vert_index = np.zeros(n_loops, np.int64)
+    mesh.loops.foreach_get("vertex_index", vert_index)
+    co = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    return corner.reshape(-1, 3), vert_index, co.reshape(-1, 3)
+
+
 def split_normal_sides(mesh):
     """Each face side of the imported mesh with the file's normals at its two
     corners: a list of (position a, position b, normal at a, normal at b).
     Read before the file's normals are removed; `mark_split_seams` finds,
     after the weld, the edges whose two sides disagree."""
-    n_loops = len(mesh.loops)
-    corner = np.zeros(n_loops * 3)
-    mesh.corner_normals.foreach_get("vector", corner)
-    corner = corner.reshape(-1, 3)
-    vert_index = np.zeros(n_loops, np.int64)
-    mesh.loops.foreach_get("vertex_index", vert_index)
-    co = np.zeros(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
+    corner, vert_index, co = corner_normals_and_positions(mesh)
     sides = []
     for poly in mesh.polygons:
         loops = list(range(poly.loop_start, poly.loop_start + poly.loop_total))
@@ -216,6 +221,11 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
     }
 
 
+#: How far past its tangent points (in angle about the axis) a cut point
+#: still counts as a fillet's own in `measure_radius`.
+WEDGE_SLACK = math.radians(2.0)
+
+
 def measure_radius(obj, edges, material_index, all_edges=False):
     """Measure the fillets the modifier made. For each exact (90°) edge, cut
     the fillet faces (material `material_index`) with the plane through the
@@ -258,11 +268,19 @@ def measure_radius(obj, edges, material_index, all_edges=False):
         crossing = (da * db < 0) & (np.abs(da - db) > 0)
         u = da[crossing] / (da[crossing] - db[crossing])
         cut = a[crossing] + (b[crossing] - a[crossing]) * u[:, None]
+        # Only this fillet's own cut: near the midpoint, and within its
+        # wedge, the directions from the axis that lie between its two
+        # tangent points (within WEDGE_SLACK). A neighbouring fillet's cut
+        # can come as near the midpoint where fillets lie close together
+        # (a gear's tooth roots), but it lies beyond a tangent point.
         near = np.linalg.norm(cut - mid, axis=1) <= 2.0 * r / math.cos(half)
-        if not near.any():
+        from_axis = cut - axis
+        radial = np.linalg.norm(from_axis, axis=1)
+        towards = (from_axis @ (-sign * bis)) / np.maximum(radial, 1e-300)
+        own = near & (towards >= math.cos(half + WEDGE_SLACK))
+        if not own.any():
             continue
-        radial = np.linalg.norm(cut[near] - axis, axis=1)
-        worst = max(worst, float(np.max(np.abs(radial - r)) / r))
+        worst = max(worst, float(np.max(np.abs(radial[own] - r)) / r))
         measured += 1
     return worst, measured
 
@@ -278,15 +296,8 @@ def shading_normals(mesh, edges):
     corner keeps its flat face normal. This is what edgeflux's renderer
     reads (`WorldEdge::shading`): beside a smooth-shaded face (a turned
     part's side) the normals change along the edge."""
-    n_loops = len(mesh.loops)
-    corner = np.zeros(n_loops * 3)
-    mesh.corner_normals.foreach_get("vector", corner)
-    corner = corner.reshape(-1, 3)
-    vert_index = np.zeros(n_loops, np.int64)
-    mesh.loops.foreach_get("vertex_index", vert_index)
-    co = np.zeros(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
+    corner, vert_index, co = corner_normals_and_positions(mesh)
+    n_loops = len(vert_index)
     poly_normal = np.zeros(len(mesh.polygons) * 3)
     mesh.polygons.foreach_get("normal", poly_normal)
     poly_normal = poly_normal.reshape(-1, 3)

@@ -122,18 +122,25 @@ def render_per_light(scene, path, seed):
     return len(lights)
 
 
-def black_material():
-    """Opaque and black: it occludes and casts shadows but sends no light."""
-    mat = bpy.data.materials.get("edgeflux black") or bpy.data.materials.new("edgeflux black")
+def _one_node_material(name, node_type, inputs, output):
+    """The material `name` (made if missing) as one shader node of
+    `node_type`, its `inputs` set, whose `output` is the surface."""
+    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
     mat.use_nodes = True
     nodes = mat.node_tree.nodes
     nodes.clear()
-    emit = nodes.new("ShaderNodeEmission")
-    emit.inputs["Color"].default_value = (0.0, 0.0, 0.0, 1.0)
-    emit.inputs["Strength"].default_value = 0.0
+    shader = nodes.new(node_type)
+    for key, value in inputs.items():
+        shader.inputs[key].default_value = value
     out = nodes.new("ShaderNodeOutputMaterial")
-    mat.node_tree.links.new(emit.outputs["Emission"], out.inputs["Surface"])
+    mat.node_tree.links.new(shader.outputs[output], out.inputs["Surface"])
     return mat
+
+
+def black_material():
+    """Opaque and black: it occludes and casts shadows but sends no light."""
+    return _one_node_material("edgeflux black", "ShaderNodeEmission",
+                              {"Color": (0.0, 0.0, 0.0, 1.0), "Strength": 0.0}, "Emission")
 
 
 DEFAULT_SURFACE_NAME = "edgeflux default surface"
@@ -147,16 +154,8 @@ def default_surface_material():
     mat = bpy.data.materials.get(DEFAULT_SURFACE_NAME)
     if mat is not None:
         return mat
-    mat = bpy.data.materials.new(DEFAULT_SURFACE_NAME)
-    mat.use_nodes = True
-    nodes = mat.node_tree.nodes
-    nodes.clear()
-    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
-    diffuse.inputs["Color"].default_value = (0.8, 0.8, 0.8, 1.0)
-    diffuse.inputs["Roughness"].default_value = 0.0
-    out = nodes.new("ShaderNodeOutputMaterial")
-    mat.node_tree.links.new(diffuse.outputs["BSDF"], out.inputs["Surface"])
-    return mat
+    return _one_node_material(DEFAULT_SURFACE_NAME, "ShaderNodeBsdfDiffuse",
+                              {"Color": (0.8, 0.8, 0.8, 1.0), "Roughness": 0.0}, "BSDF")
 
 
 def fill_empty_slots(obj):
