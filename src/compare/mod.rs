@@ -166,6 +166,17 @@ pub struct Comparison {
     pub images: Option<(Rgb, Rgb, Vec<bool>)>,
 }
 
+impl Comparison {
+    /// Why the comparison has no per-edge band flux (when `bands` is None).
+    pub fn why_no_bands(&self) -> &'static str {
+        if self.layer == Layer::Edge {
+            "no edge ids: neither an edgeid channel in ours nor a reference edge_ids.exr"
+        } else {
+            "band flux is measured on the edge layer only"
+        }
+    }
+}
+
 /// Where a reference layer and its masks are. The masks (corners and
 /// approximate fillets) concern the fillets, so the face layer, which has
 /// none, is compared over all its pixels.
@@ -403,11 +414,8 @@ pub fn format_comparison(c: &Comparison) -> String {
                 c.edge_ids_source.as_deref().unwrap_or("?")
             );
         }
-        None if c.layer != Layer::Edge => {
-            let _ = writeln!(s, "  per-edge band flux: measured on the edge layer only");
-        }
         None => {
-            let _ = writeln!(s, "  per-edge band flux: n/a (no edge ids: neither an edgeid channel in ours nor a reference edge_ids.exr)");
+            let _ = writeln!(s, "  per-edge band flux: n/a ({})", c.why_no_bands());
         }
     }
     for k in &c.checks {

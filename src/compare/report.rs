@@ -198,14 +198,14 @@ pub fn write_report(dir: &Path, comparisons: &[Comparison]) -> Result<PathBuf> {
             write_atomic(&dir.join("scatter.svg"), svg.as_bytes())?;
             let _ = writeln!(html, "<figure><img src=\"scatter.svg\" width=\"400\" height=\"400\" alt=\"per-edge flux scatter\" style=\"background:#fff\"><figcaption>band flux of each edge, ours against Cycles; the line is equality</figcaption></figure>");
         }
-        None if comparisons.iter().all(|c| c.layer != Layer::Edge) => {
-            let _ = writeln!(
-                html,
-                "<p>No per-edge data: band flux is measured on the edge layer only.</p>"
-            );
-        }
         None => {
-            let _ = writeln!(html, "<p>No per-edge data: no edge ids (neither an edgeid channel in ours nor a reference edge_ids.exr).</p>");
+            // The edge layer's reason, if one was compared.
+            let reason = comparisons
+                .iter()
+                .find(|c| c.layer == Layer::Edge)
+                .or(comparisons.first())
+                .map_or("nothing was compared", |c| c.why_no_bands());
+            let _ = writeln!(html, "<p>No per-edge data: {reason}.</p>");
         }
     }
     for c in comparisons {
