@@ -33,10 +33,16 @@ const KNOWN_FAILURES: &[(&str, &str, &str, &str)] = &[];
 /// Scenes whose Cycles reference has no exact corner patch, so that the
 /// checks with the corners' pixels included (no reference masks) are
 /// printed but not asserted, and why.
-const CORNERS_WITHOUT_EXACT_REFERENCE: &[(&str, &str)] = &[(
-    "hex_prism",
-    "its corners join 60° and 90° fillets: Blender's patch there is built from elliptic profiles and the harness makes only the fillets exact, so our rolling-ball patch has no exact reference",
-)];
+const CORNERS_WITHOUT_EXACT_REFERENCE: &[(&str, &str)] = &[
+    (
+        "hex_prism",
+        "its corners join 60° and 90° fillets: Blender's patch there is built from elliptic profiles and the harness makes only the fillets exact, so our rolling-ball patch has no exact reference",
+    ),
+    (
+        "l_bracket_sun",
+        "its two vertices on the concave edge are saddle patches, the rolling ball's torus round the cove; Blender's Bevel builds another surface there (its vertices up to 0.20 r off the torus, 0.13 r on average) and the harness makes only the fillets exact, so the saddles have no exact reference",
+    ),
+];
 
 fn known(scene: &str, layer: &str, check: &str) -> Option<&'static str> {
     KNOWN_FAILURES
@@ -909,7 +915,11 @@ fn radius_and_angle_sweep_against_brute_force() {
 /// end r from the vertex, where the other fillets' strips begin (as
 /// splat::trims cuts them at right angles); the hex prism's corners are
 /// patches too, with their fillets cut back to the feet of the ball's
-/// centre; an L-bracket's vertices on its concave edge get none.
+/// centre. The L-bracket's two vertices on its concave edge, where the
+/// end face's outline turns inwards, are saddle patches (the rolling
+/// ball's torus round the cove): each joins its three fillets' end cross
+/// sections exactly, in position and normal, and meets the end face in
+/// its plane with the face's normal.
 #[test]
 fn corners_are_rolling_ball_patches() {
     use edgeflux::edge_pass::{corner::find_corners, splat};
@@ -917,7 +927,7 @@ fn corners_are_rolling_ball_patches() {
     for (name, count, right_angled) in [
         ("cube_four_lights", 8, true),
         // Twelve vertices but the two at the ends of its concave edge.
-        ("l_bracket_sun", 10, true),
+        ("l_bracket_sun", 12, true),
         ("hex_prism", 12, false),
     ] {
         let file = fixture(&format!("comparison/{name}.glb"));
@@ -930,7 +940,16 @@ fn corners_are_rolling_ball_patches() {
         let corners = find_corners(&scene.edges, &ends);
         let trims = splat::trims(&scene.edges, scene.extent);
         let tol = 1e-9 * scene.extent;
+        let mut saddles = 0;
         for c in &corners {
+            if let Some(s) = &c.saddle {
+                saddles += 1;
+                // The fillets' frames and the patch's come from the faces'
+                // float32 normals (the bracket's side face normal leans
+                // 4e-8 towards its end face's): they agree to about 1e-7.
+                saddle_joins_its_fillets(name, &scene.edges, c, s, 1e-6);
+                continue;
+            }
             for n in c.normals {
                 let depth = (c.vertex - c.centre).dot(n);
                 assert!((depth - c.radius).abs() < tol, "{name}: {depth}");
@@ -951,6 +970,68 @@ fn corners_are_rolling_ball_patches() {
             }
         }
         assert_eq!(corners.len(), count, "{name}");
-        eprintln!("{name}: {} corner patches", corners.len());
+        let expected_saddles = if name == "l_bracket_sun" { 2 } else { 0 };
+        assert_eq!(saddles, expected_saddles, "{name}: saddle patches");
+        eprintln!(
+            "{name}: {} corner patches, {saddles} saddles",
+            corners.len()
+        );
+    }
+}
+
+/// A saddle patch against the fillets it joins: at each fillet's end
+/// (its trim from the vertex) the fillet's cross section, X = Q ∓ b r /
+/// cos(θ/2) ± r N(φ) (Q on the sharp edge, b the bisector; the upper
+/// signs for a convex fillet), has at every φ the patch's point of the
+/// same normal: the convex ones at ψ = 0 or θ, the cove at t = 0. At
+/// t = π/2 the patch lies in the end face's plane with its normal. Within
+/// `tol` in the normals and `tol` r in position.
+fn saddle_joins_its_fillets(
+    name: &str,
+    edges: &[edgeflux::render::scene::WorldEdge],
+    c: &edgeflux::edge_pass::corner::Corner,
+    s: &edgeflux::edge_pass::corner::Saddle,
+    tol_normal: f64,
+) {
+    let tol = tol_normal * c.radius;
+    for &(i, end, foot) in &c.trims {
+        let e = &edges[i];
+        let (p, other) = if end == 0 { (e.p0, e.p1) } else { (e.p1, e.p0) };
+        let q = p + (other - p).normalize() * foot;
+        let half = 0.5 * (e.phi[1] - e.phi[0]);
+        let normal = |phi: f64| phi.cos() * e.u + phi.sin() * e.w;
+        let bis = normal(e.phi[0] + half);
+        let sign = if e.concave { -1.0 } else { 1.0 };
+        for k in 0..=8 {
+            let n = normal(e.phi[0] + 2.0 * half * k as f64 / 8.0);
+            let x = q - sign * bis * (e.radius / half.cos()) + sign * e.radius * n;
+            let (psi, t) = if e.concave {
+                (n.dot(s.across).atan2(n.dot(s.start)), 0.0)
+            } else {
+                // ψ = 0 at the fillet beside the first side face.
+                let beside_start = [normal(e.phi[0]), normal(e.phi[1])]
+                    .iter()
+                    .any(|f| f.dot(s.start) > 1.0 - 1e-9);
+                let psi = if beside_start { 0.0 } else { s.sweep };
+                (psi, n.dot(s.up).clamp(-1.0, 1.0).asin())
+            };
+            let (px, pn) = (s.point(psi, t), s.normal(psi, t));
+            assert!(
+                (px - x).length() < tol && (pn - n).length() < tol_normal,
+                "{name}: edge {i} at φ step {k}: patch {px} {pn}, fillet {x} {n}"
+            );
+        }
+        if e.concave {
+            assert!((foot - c.radius).abs() < tol, "{name}: cove trim {foot}");
+        }
+    }
+    for k in 0..=8 {
+        let psi = s.sweep * k as f64 / 8.0;
+        let x = s.point(psi, std::f64::consts::FRAC_PI_2);
+        assert!(
+            s.up.dot(x - c.vertex).abs() < tol,
+            "{name}: off the end face"
+        );
+        assert!((s.normal(psi, std::f64::consts::FRAC_PI_2) - s.up).length() < tol_normal);
     }
 }

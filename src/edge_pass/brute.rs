@@ -23,7 +23,8 @@ pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> V
 }
 
 /// [`specular_image`] with the fillets cut back as the edge pass cuts them
-/// and its corner patches added, each sampled densely on its sphere:
+/// and its corner patches added, each sampled densely on its sphere (a
+/// saddle on its torus, in its parameters):
 /// `across` elements per pixel of the patch's radius on screen each way
 /// (at least 16), every one shaded at its own point and its radiance ×
 /// projected area added to the pixel it projects into. Like the fillets,
@@ -46,6 +47,26 @@ pub fn specular_image_with_corners(
         let material = scene.materials[c.material as usize];
         let r_px = c.radius * cam.area_scale(c.centre).sqrt();
         let m = ((r_px * across).ceil() as usize).max(16);
+        if let Some(s) = &c.saddle {
+            // A saddle's parameter rectangle [0, θ] × [0, π/2] in m × m
+            // cells (θ/m by π/(2m)), each at its centre, of area
+            // dA = r² (2 − cos t) dψ dt.
+            let (dpsi, dt) = (s.sweep / m as f64, std::f64::consts::FRAC_PI_2 / m as f64);
+            for i in 0..m {
+                for j in 0..m {
+                    let (psi, t) = ((i as f64 + 0.5) * dpsi, (j as f64 + 0.5) * dt);
+                    let (x, n) = (s.point(psi, t), s.normal(psi, t));
+                    let Some(((sx, sy), nv, radiance)) =
+                        shade_element(scene, &material, model, x, n)
+                    else {
+                        continue;
+                    };
+                    let area = cam.area_scale(x) * s.area_element(t) * dpsi * dt * nv;
+                    img[sy as usize * w + sx as usize] += radiance * area;
+                }
+            }
+            continue;
+        }
         let [a, b, d] = c.normals;
         let flat = (b - a).cross(d - a);
         let flat_area = 0.5 * flat.length();

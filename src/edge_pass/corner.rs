@@ -45,7 +45,7 @@ use super::splat::{
 use crate::render::bvh::Bvh;
 use crate::render::coverage::{area, HalfPlane, Polygon};
 use crate::render::face::FaceBuffers;
-use crate::render::scene::{Camera, Scene, WorldEdge};
+use crate::render::scene::{Camera, Light, Scene, WorldEdge};
 use crate::shade::principled::Prepared;
 
 /// The cubature's target for its error indicators, relative to the
@@ -73,10 +73,15 @@ pub struct Corner {
     /// One triangle of each face (global id), for visibility and shadows.
     pub tris: [u32; 3],
     pub material: u32,
-    /// The part of each face the patch replaces: the quadrilateral
-    /// P, F1, T, F2 (vertex, the two fillets' ends on the face's edges, and
-    /// where the ball touches the face).
-    pub face_corners: [[DVec3; 4]; 3],
+    /// The parts of the faces the patch replaces, as quadrilaterals
+    /// (face index, corners; a triangle repeats a corner): at a sphere
+    /// patch each face's P, F1, T, F2 (vertex, the two fillets' ends on
+    /// the face's edges, and where the ball touches the face).
+    pub face_corners: Vec<(usize, [DVec3; 4])>,
+    /// Where two convex fillets meet a concave one, the torus patch that
+    /// replaces the sphere (`centre` is then its axis point at the ball
+    /// centres' depth).
+    pub saddle: Option<Saddle>,
     /// Where each fillet must end for the patch to join it: (edge, end,
     /// distance from the vertex), the foot of the ball's centre on the edge.
     pub trims: [(usize, usize, f64); 3],
@@ -115,10 +120,14 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         return None;
     }
     for &(i, _) in at {
-        let e = &edges[i];
-        if e.concave || (e.radius - r).abs() > 1e-6 * r {
+        if (edges[i].radius - r).abs() > 1e-6 * r {
             return None;
         }
+    }
+    match at.iter().filter(|&&(i, _)| edges[i].concave).count() {
+        0 => {}
+        1 => return saddle_at(edges, at),
+        _ => return None,
     }
     let vertex = if at[0].1 == 0 { first.p0 } else { first.p1 };
     // The faces: the distinct normals among the edges' two each.
@@ -174,14 +183,14 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
     // of those two fillets replace its corner P, F1, T, F2, with F_k the
     // fillet's end on its edge and T = C + r n_f where the ball touches the
     // face (on both fillets' tangent lines, across from F1 and F2).
-    let mut face_corners = [[DVec3::ZERO; 4]; 3];
-    for (f, corner) in face_corners.iter_mut().enumerate() {
+    let mut face_corners = Vec::with_capacity(3);
+    for f in 0..3 {
         let bordering: Vec<usize> = (0..3).filter(|&k| sides[k].contains(&f)).collect();
         let [k1, k2] = bordering[..] else {
             return None;
         };
         let end_of = |k: usize| vertex + dirs[k] * trims[k].2;
-        *corner = [vertex, end_of(k1), centre + r * n[f], end_of(k2)];
+        face_corners.push((f, [vertex, end_of(k1), centre + r * n[f], end_of(k2)]));
     }
     Some(Corner {
         vertex,
@@ -192,6 +201,186 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         material: first.material,
         face_corners,
         trims,
+        saddle: None,
+    })
+}
+
+/// The blend where the two convex fillets of a face's outline meet at a
+/// concave corner of that outline, whose concave edge (a cove) runs
+/// square to the face: the rolling ball, r below face F and r inside the
+/// cove, travels round the cove's axis A on a circle of radius 2r, and
+/// its surface is the inner quarter of that torus (major radius 2r, tube
+/// radius r, negative curvature). With h(ψ) = cos ψ n1 + sin ψ w, turning
+/// from the first side face's normal n1 to the second's n2 (w ⊥ n1 in
+/// their plane), and t from 0 (where the patch meets the cove's end) to
+/// π/2 (where it meets F):
+///   N(ψ, t) = cos t h(ψ) + sin t n_F,
+///   X(ψ, t) = A − r (2 − cos t) h(ψ) + r sin t n_F,
+///   dA = r² (2 − cos t) dψ dt,
+/// A being the axis point at the ball centres' depth. At ψ = 0 the patch
+/// is the first fillet's end cross-section (the quarter circle of normals
+/// n1 → n_F about its axis A − 2r n1), at ψ = θ the second's, and at t = 0
+/// the cove's end at depth r.
+#[derive(Clone, Copy, Debug)]
+pub struct Saddle {
+    /// A, the cove's axis at the ball centres' depth.
+    pub axis: DVec3,
+    /// n_F, the face whose outline turns (the torus's axis direction).
+    pub up: DVec3,
+    /// n1 and w: h(ψ) = cos ψ n1 + sin ψ w.
+    pub start: DVec3,
+    pub across: DVec3,
+    /// θ, the cove's turning angle (n1 to n2).
+    pub sweep: f64,
+    pub radius: f64,
+}
+
+impl Saddle {
+    fn h(&self, psi: f64) -> DVec3 {
+        psi.cos() * self.start + psi.sin() * self.across
+    }
+
+    /// N(ψ, t).
+    pub fn normal(&self, psi: f64, t: f64) -> DVec3 {
+        t.cos() * self.h(psi) + t.sin() * self.up
+    }
+
+    /// X(ψ, t).
+    pub fn point(&self, psi: f64, t: f64) -> DVec3 {
+        let r = self.radius;
+        self.axis - r * (2.0 - t.cos()) * self.h(psi) + r * t.sin() * self.up
+    }
+
+    /// dA / (dψ dt) at t.
+    pub fn area_element(&self, t: f64) -> f64 {
+        self.radius * self.radius * (2.0 - t.cos())
+    }
+}
+
+/// The saddle patch ([`Saddle`]) where the edge ends `at` meet: two convex
+/// fillets on one face F and a concave one between their other faces S1
+/// and S2, all of one radius, the concave edge square to F and leaving
+/// the vertex into the solid, each fillet's end inside its edge's first
+/// half. The convex fillets end on the planes through the cove's axis
+/// across them (r from the vertex at a right-angled corner), the cove r
+/// below F. Anything else gets no patch.
+fn saddle_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
+    let first = &edges[at[0].0];
+    let r = first.radius;
+    let vertex = if at[0].1 == 0 { first.p0 } else { first.p1 };
+    let normals_of = |i: usize| {
+        let e = &edges[i];
+        [(e.u, e.faces[0]), (face_b_normal(e), e.faces[1])]
+    };
+    let same = |a: DVec3, b: DVec3| a.dot(b) > 1.0 - 1e-6;
+    let (&cove, convex): (&(usize, usize), Vec<&(usize, usize)>) = {
+        let k = at.iter().position(|&(i, _)| edges[i].concave)?;
+        let rest = at
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != k)
+            .map(|(_, a)| a)
+            .collect();
+        (&at[k], rest)
+    };
+    let [a, b] = convex[..] else {
+        return None;
+    };
+    let (fa, fb) = (normals_of(a.0), normals_of(b.0));
+    // F: the face the two convex edges share.
+    let (face_f, side_a, side_b) = [(0, 0), (0, 1), (1, 0), (1, 1)]
+        .into_iter()
+        .find(|&(i, j)| same(fa[i].0, fb[j].0))
+        .map(|(i, j)| (fa[i], fa[1 - i], fb[1 - j]))?;
+    // The cove lies between the convex edges' other faces.
+    let fc = normals_of(cove.0);
+    let cove_between = (same(fc[0].0, side_a.0) && same(fc[1].0, side_b.0))
+        || (same(fc[0].0, side_b.0) && same(fc[1].0, side_a.0));
+    if !cove_between || same(side_a.0, side_b.0) {
+        return None;
+    }
+    let (up, n1, n2) = (face_f.0, side_a.0, side_b.0);
+    // The cove leaves the vertex square to F, into the solid.
+    let end_dir = |&(i, end): &(usize, usize)| {
+        let e = &edges[i];
+        let other = if end == 0 { e.p1 } else { e.p0 };
+        ((other - vertex).try_normalize(), (other - vertex).length())
+    };
+    let (Some(cove_dir), cove_len) = end_dir(&cove) else {
+        return None;
+    };
+    if cove_dir.dot(-up) < 1.0 - 1e-6 || r > 0.5 * cove_len {
+        return None;
+    }
+    // A: n1·(A − P) = r, n2·(A − P) = r (the cove's axis, outside the
+    // solid) and n_F·(A − P) = −r (the ball centres' depth).
+    let m = DMat3::from_cols(n1, n2, up).transpose();
+    if m.determinant().abs() < 1e-6 {
+        return None;
+    }
+    let rhs = DVec3::new(n1.dot(vertex) + r, n2.dot(vertex) + r, up.dot(vertex) - r);
+    let axis = m.inverse() * rhs;
+    let across = (n2 - n1.dot(n2) * n1).try_normalize()?;
+    let sweep = n1.dot(n2).clamp(-1.0, 1.0).acos();
+    // Each convex fillet ends on the plane through the axis across its
+    // edge, at F1 = A_F − r n1 on the edge (A_F = A + r n_F, the axis in
+    // F's plane).
+    let axis_f = axis + r * up;
+    let mut trims = [(0usize, 0usize, 0.0); 3];
+    let mut ends = [DVec3::ZERO; 2];
+    for (k, (&(i, end), n)) in [(a, n1), (b, n2)].into_iter().enumerate() {
+        let (Some(dir), len) = end_dir(&(i, end)) else {
+            return None;
+        };
+        let foot_point = axis_f - r * n;
+        let foot = (foot_point - vertex).dot(dir);
+        // On the edge's line, inside its first half.
+        if foot <= 0.0
+            || foot > 0.5 * len
+            || (foot_point - vertex - foot * dir).length() > 1e-6 * r.max(len)
+        {
+            return None;
+        }
+        trims[k] = (i, end, foot);
+        ends[k] = foot_point;
+    }
+    trims[2] = (cove.0, cove.1, r);
+    let saddle = Saddle {
+        axis,
+        up,
+        start: n1,
+        across,
+        sweep,
+        radius: r,
+    };
+    // What the patch replaces: on each side face the rectangle from the
+    // vertex to its fillet's end and down to the cove's end; on F the
+    // region between the vertex, the fillets' ends and the arc where the
+    // torus meets F (radius 2r about A_F), as a fan of triangles from the
+    // vertex.
+    let down = -r * up;
+    let mut face_corners = vec![
+        (1, [vertex, ends[0], ends[0] + down, vertex + down]),
+        (2, [vertex, ends[1], ends[1] + down, vertex + down]),
+    ];
+    const ARC: usize = 8;
+    let rim: Vec<DVec3> = std::iter::once(ends[0])
+        .chain((0..=ARC).map(|k| axis_f - 2.0 * r * saddle.h(sweep * k as f64 / ARC as f64)))
+        .chain(std::iter::once(ends[1]))
+        .collect();
+    for pair in rim.windows(2) {
+        face_corners.push((0, [vertex, pair[0], pair[1], vertex]));
+    }
+    Some(Corner {
+        vertex,
+        centre: axis,
+        radius: r,
+        normals: [up, n1, n2],
+        tris: [face_f.1, side_a.1, side_b.1],
+        material: first.material,
+        face_corners,
+        trims,
+        saddle: Some(saddle),
     })
 }
 
@@ -248,140 +437,120 @@ pub(super) fn draw_corner(
         return out.splats;
     }
     let material = &prepared[corner.material as usize];
-    let [n1, n2, n3] = corner.normals;
     // The patch's own faces, and the last triangle judged against them.
     let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
     let eps = 1e-6 * scene.extent;
-
-    // N lies in the spherical triangle when it is on the inner side of
-    // each great circle through two of its corners.
-    let orientation = n1.dot(n2.cross(n3)).signum();
-    let inside = |n: DVec3| {
-        [(n1, n2), (n2, n3), (n3, n1)]
-            .iter()
-            .all(|&(a, b)| orientation * n.dot(a.cross(b)) >= 0.0)
-            && n.dot(n1 + n2 + n3) > 0.0
-    };
-    // Lights, each tested for shadow once, from the patch point whose
-    // normal is its half vector, or else the nearest of the triangle's
-    // corners, edge midpoints and centre.
-    let view_c = cam.view_direction(centre);
-    let lit: Vec<_> = scene
-        .lights
-        .iter()
-        .filter(|light| {
-            let Some(inc) = light.incident(centre) else {
-                return false;
-            };
-            let Some(h) = (inc.to_light + view_c).try_normalize() else {
-                return false;
-            };
-            let best = if inside(h) {
-                h
-            } else {
-                [
-                    n1,
-                    n2,
-                    n3,
-                    (n1 + n2).normalize(),
-                    (n2 + n3).normalize(),
-                    (n3 + n1).normalize(),
-                    (n1 + n2 + n3).normalize(),
-                ]
-                .into_iter()
-                .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
-                .unwrap_or(n1)
-            };
-            // The patch lies inside the sharp corner: start where the ray
-            // leaves it, through the first of the faces' planes it crosses
-            // (the corner being convex, it meets none of them again).
-            let x = centre + best * r;
-            let l = inc.to_light;
-            let exit = corner
-                .normals
-                .iter()
-                .filter(|n| n.dot(l) > 0.0)
-                .map(|n| -(x - corner.vertex).dot(*n) / n.dot(l))
-                .fold(f64::INFINITY, f64::min);
-            let exit = if exit.is_finite() { exit.max(0.0) } else { 0.0 };
-            let origin = x + l * (exit + eps);
-            let reach = if inc.distance.is_finite() {
-                inc.distance - exit - 2.0 * eps
-            } else {
-                f64::INFINITY
-            };
-            !bvh.occluded(origin, l, reach, &corner.tris)
-        })
-        .collect();
-
-    // What the patch sends per unit solid angle of normals, at normal n.
-    let integrand = |n: DVec3| -> Sums {
-        let mut out = [0.0; 7];
-        let x = centre + r * n;
-        let v = cam.view_direction(x);
-        let nv = n.dot(v);
-        if nv <= 0.0 {
-            return out;
-        }
-        let g = cam.area_scale(x) * r * r;
-        out[6] = g * nv;
-        if lit.is_empty() {
-            return out;
-        }
-        let setup = material.setup(nv);
-        for light in &lit {
-            let Some(inc) = light.incident(x) else {
-                continue;
-            };
-            let l = inc.to_light;
-            let nl = n.dot(l);
-            if nl <= 0.0 {
-                continue;
-            }
-            let h = (l + v).normalize();
-            let (d, s) = setup.eval_cos_split(nl, nv, n.dot(h), h.dot(l));
-            for c in 0..3 {
-                out[c] += g * nv * inc.irradiance[c] * s[c];
-                out[3 + c] += g * nv * inc.irradiance[c] * d[c];
-            }
-        }
-        out
-    };
-    let leaves = integrate_over_normals(corner.normals, &integrand, r * px);
-    // Splat each visible piece in a deterministic order: over its projected
-    // triangle, by exact area.
     let screen = |x: DVec3| cam.project(x).map(|p| [p.0, p.1]);
-    for (t, s) in &leaves {
-        if s.iter().all(|&v| v == 0.0) {
-            continue;
-        }
-        let n = ((t[0] + t[1] + t[2]) / 3.0).normalize();
-        let Some(at) = cam.project(centre + r * n) else {
-            continue;
+    let seen = |at: (f64, f64, f64)| {
+        visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged)
+    };
+    if let Some(saddle) = &corner.saddle {
+        let lit = saddle_lights(scene, bvh, corner, saddle);
+        draw_saddle(cam, material, saddle, &lit, px, &seen, &mut out);
+    } else {
+        let [n1, n2, n3] = corner.normals;
+
+        // N lies in the spherical triangle when it is on the inner side of
+        // each great circle through two of its corners.
+        let orientation = n1.dot(n2.cross(n3)).signum();
+        let inside = |n: DVec3| {
+            [(n1, n2), (n2, n3), (n3, n1)]
+                .iter()
+                .all(|&(a, b)| orientation * n.dot(a.cross(b)) >= 0.0)
+                && n.dot(n1 + n2 + n3) > 0.0
         };
-        if !visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged) {
-            continue;
-        }
-        let corners = t.map(|p| screen(centre + r * p.normalize()));
-        let [Some(a), Some(b), Some(c)] = corners else {
-            continue;
+        // Lights, each tested for shadow once, from the patch point whose
+        // normal is its half vector, or else the nearest of the triangle's
+        // corners, edge midpoints and centre.
+        let view_c = cam.view_direction(centre);
+        let lit: Vec<_> = scene
+            .lights
+            .iter()
+            .filter(|light| {
+                let Some(inc) = light.incident(centre) else {
+                    return false;
+                };
+                let Some(h) = (inc.to_light + view_c).try_normalize() else {
+                    return false;
+                };
+                let best = if inside(h) {
+                    h
+                } else {
+                    [
+                        n1,
+                        n2,
+                        n3,
+                        (n1 + n2).normalize(),
+                        (n2 + n3).normalize(),
+                        (n3 + n1).normalize(),
+                        (n1 + n2 + n3).normalize(),
+                    ]
+                    .into_iter()
+                    .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
+                    .unwrap_or(n1)
+                };
+                // The patch lies inside the sharp corner: start where the ray
+                // leaves it, through the first of the faces' planes it crosses
+                // (the corner being convex, it meets none of them again).
+                let x = centre + best * r;
+                let l = inc.to_light;
+                let exit = corner
+                    .normals
+                    .iter()
+                    .filter(|n| n.dot(l) > 0.0)
+                    .map(|n| -(x - corner.vertex).dot(*n) / n.dot(l))
+                    .fold(f64::INFINITY, f64::min);
+                let exit = if exit.is_finite() { exit.max(0.0) } else { 0.0 };
+                let origin = x + l * (exit + eps);
+                let reach = if inc.distance.is_finite() {
+                    inc.distance - exit - 2.0 * eps
+                } else {
+                    f64::INFINITY
+                };
+                !bvh.occluded(origin, l, reach, &corner.tris)
+            })
+            .collect();
+
+        // What the patch sends per unit solid angle of normals, at normal n.
+        let integrand = |n: DVec3| -> Sums {
+            let x = centre + r * n;
+            patch_sums(cam, material, &lit, x, n, || cam.area_scale(x) * r * r)
         };
-        out.begin_step();
-        spread_triangle([a, b, c], [at.0, at.1], cam, |pixel, frac| {
-            out.add(
-                pixel,
-                [s[0] * frac, s[1] * frac, s[2] * frac],
-                [s[3] * frac, s[4] * frac, s[5] * frac],
-                s[6] * frac,
-                0.0,
-            );
-        });
+        let leaves = integrate_over_normals(corner.normals, &integrand, r * px);
+        // Splat each visible piece in a deterministic order: over its projected
+        // triangle, by exact area.
+        for (t, s) in &leaves {
+            if s.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let n = ((t[0] + t[1] + t[2]) / 3.0).normalize();
+            let Some(at) = cam.project(centre + r * n) else {
+                continue;
+            };
+            if !seen(at) {
+                continue;
+            }
+            let corners = t.map(|p| screen(centre + r * p.normalize()));
+            let [Some(a), Some(b), Some(c)] = corners else {
+                continue;
+            };
+            out.begin_step();
+            spread_triangle([a, b, c], [at.0, at.1], cam, |pixel, frac| {
+                out.add(
+                    pixel,
+                    [s[0] * frac, s[1] * frac, s[2] * frac],
+                    [s[3] * frac, s[4] * frac, s[5] * frac],
+                    s[6] * frac,
+                    0.0,
+                );
+            });
+        }
     }
     // The faces' corners the patch replaces, seen from their front: each
     // quadrilateral in q × q cells, each cell's projection (two triangles)
     // added to the cut layer by its exact area in each pixel, where the
     // face pass sees the cell's centre.
-    for (f, quad) in corner.face_corners.iter().enumerate() {
+    for &(f, ref quad) in &corner.face_corners {
         let normal = corner.normals[f];
         let [q0, q1, q2, q3] = *quad;
         if normal.dot(cam.view_direction(q0)) <= 0.0 {
@@ -429,6 +598,269 @@ pub(super) fn draw_corner(
         }
     }
     out.splats
+}
+
+/// What a patch point X of normal n sends: specular and diffuse flux
+/// (E f (N·L)(N·V) g per light in `lit`) and coverage ((N·V) g), with g
+/// (`area`) its projected area per unit of the cubature's measure.
+fn patch_sums(
+    cam: &Camera,
+    material: &Prepared,
+    lit: &[&Light],
+    x: DVec3,
+    n: DVec3,
+    area: impl Fn() -> f64,
+) -> Sums {
+    let mut out = [0.0; 7];
+    let v = cam.view_direction(x);
+    let nv = n.dot(v);
+    if nv <= 0.0 {
+        return out;
+    }
+    let g = area();
+    out[6] = g * nv;
+    if lit.is_empty() {
+        return out;
+    }
+    let setup = material.setup(nv);
+    for light in lit {
+        let Some(inc) = light.incident(x) else {
+            continue;
+        };
+        let l = inc.to_light;
+        let nl = n.dot(l);
+        if nl <= 0.0 {
+            continue;
+        }
+        let h = (l + v).normalize();
+        let (d, s) = setup.eval_cos_split(nl, nv, n.dot(h), h.dot(l));
+        for c in 0..3 {
+            out[c] += g * nv * inc.irradiance[c] * s[c];
+            out[3 + c] += g * nv * inc.irradiance[c] * d[c];
+        }
+    }
+    out
+}
+
+/// The lights that reach a saddle patch, each tested once from the patch
+/// point whose normal is nearest its half vector. The ray starts where it
+/// leaves the sharp solid about the vertex (below F and behind S1 or S2):
+/// the bevel cut away the faces it would cross before.
+fn saddle_lights<'a>(
+    scene: &'a Scene,
+    bvh: &Bvh,
+    corner: &Corner,
+    saddle: &Saddle,
+) -> Vec<&'a Light> {
+    let cam = &scene.camera;
+    let eps = 1e-6 * scene.extent;
+    let mid = saddle.point(0.5 * saddle.sweep, std::f64::consts::FRAC_PI_4);
+    let view = cam.view_direction(mid);
+    let [up, n1, n2] = corner.normals;
+    scene
+        .lights
+        .iter()
+        .filter(|light| {
+            let Some(inc) = light.incident(mid) else {
+                return false;
+            };
+            let Some(h) = (inc.to_light + view).try_normalize() else {
+                return false;
+            };
+            let t = h.dot(up).clamp(0.0, 1.0).asin();
+            let psi = h
+                .dot(saddle.across)
+                .atan2(h.dot(saddle.start))
+                .clamp(0.0, saddle.sweep);
+            let x = saddle.point(psi, t);
+            let l = inc.to_light;
+            let off = |n: DVec3| (x - corner.vertex).dot(n);
+            let leave = |n: DVec3| {
+                if off(n) >= 0.0 {
+                    0.0
+                } else if n.dot(l) > 0.0 {
+                    -off(n) / n.dot(l)
+                } else {
+                    f64::INFINITY
+                }
+            };
+            let exit = leave(up).min(leave(n1).max(leave(n2)));
+            let exit = if exit.is_finite() { exit } else { 0.0 };
+            let origin = x + saddle.normal(psi, t) * eps + l * exit;
+            let reach = if inc.distance.is_finite() {
+                inc.distance - exit - 2.0 * eps
+            } else {
+                f64::INFINITY
+            };
+            reach <= 0.0 || !bvh.occluded(origin, l, reach, &corner.tris)
+        })
+        .collect()
+}
+
+/// Gauss–Legendre nodes and weights on [0, 1]: 2 and 3 points.
+const GAUSS2: [(f64, f64); 2] = [
+    (0.211_324_865_405_187_1, 0.5),
+    (0.788_675_134_594_812_9, 0.5),
+];
+const GAUSS3: [(f64, f64); 3] = [
+    (0.112_701_665_379_258_3, 5.0 / 18.0),
+    (0.5, 8.0 / 18.0),
+    (0.887_298_334_620_741_7, 5.0 / 18.0),
+];
+
+/// A cell [ψ0, ψ1] × [t0, t1] of a saddle's parameters and its sums.
+struct Cell2 {
+    psi: [f64; 2],
+    t: [f64; 2],
+    sums: Sums,
+    gap: f64,
+}
+
+/// Draw a saddle patch ([`Saddle`]): its parameter rectangle
+/// [0, θ] × [0, π/2] integrated by the 3 × 3 Gauss–Legendre product rule
+/// (degree 5) on cells no larger than PIECE_PX on screen, the cell with
+/// the largest gap to the 2 × 2 rule split in four while the gaps add up
+/// to more than CUBATURE_TOLERANCE of the totals, and cells whose share of
+/// the flux times their size exceeds SPLAT_TOLERANCE split too (as
+/// [`integrate_over_normals`] does on the sphere). Each cell visible at
+/// its centre is splatted over its projected quadrilateral by exact area.
+fn draw_saddle(
+    cam: &Camera,
+    material: &Prepared,
+    saddle: &Saddle,
+    lit: &[&Light],
+    px: f64,
+    seen: &dyn Fn((f64, f64, f64)) -> bool,
+    out: &mut EdgeSplats,
+) {
+    let r = saddle.radius;
+    let at = |psi: f64, t: f64| {
+        patch_sums(
+            cam,
+            material,
+            lit,
+            saddle.point(psi, t),
+            saddle.normal(psi, t),
+            || cam.area_scale(saddle.point(psi, t)) * saddle.area_element(t),
+        )
+    };
+    let rule = |psi: [f64; 2], t: [f64; 2], nodes: &[(f64, f64)]| {
+        let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
+        let mut sum = [0.0; 7];
+        for &(a, wa) in nodes {
+            for &(b, wb) in nodes {
+                let f = at(psi[0] + a * dp, t[0] + b * dt);
+                for (s, fk) in sum.iter_mut().zip(f) {
+                    *s += wa * wb * dp * dt * fk;
+                }
+            }
+        }
+        sum
+    };
+    let flux = |s: &Sums| s[0] + s[1] + s[2] + s[3] + s[4] + s[5];
+    let make = |psi: [f64; 2], t: [f64; 2]| {
+        let (sums, low) = (rule(psi, t, &GAUSS3), rule(psi, t, &GAUSS2));
+        let flux_gap = (0..6).map(|c| sums[c] - low[c]).sum::<f64>().abs();
+        Cell2 {
+            psi,
+            t,
+            sums,
+            gap: flux_gap.max((sums[6] - low[6]).abs()),
+        }
+    };
+    // The cell's size on screen: its sides, 2r dψ at most across and r dt
+    // down.
+    let size = |c: &Cell2| px * r * (2.0 * (c.psi[1] - c.psi[0])).max(c.t[1] - c.t[0]);
+    let quarter = |c: &Cell2| -> [Cell2; 4] {
+        let (pm, tm) = (0.5 * (c.psi[0] + c.psi[1]), 0.5 * (c.t[0] + c.t[1]));
+        [
+            make([c.psi[0], pm], [c.t[0], tm]),
+            make([pm, c.psi[1]], [c.t[0], tm]),
+            make([c.psi[0], pm], [tm, c.t[1]]),
+            make([pm, c.psi[1]], [tm, c.t[1]]),
+        ]
+    };
+    let n_psi = ((px * r * 2.0 * saddle.sweep / PIECE_PX).ceil() as usize).clamp(1, 32);
+    let n_t = ((px * r * std::f64::consts::FRAC_PI_2 / PIECE_PX).ceil() as usize).clamp(1, 32);
+    let mut cells = Vec::with_capacity(n_psi * n_t);
+    for i in 0..n_psi {
+        for j in 0..n_t {
+            let psi = [i, i + 1].map(|k| saddle.sweep * k as f64 / n_psi as f64);
+            let t = [j, j + 1].map(|k| std::f64::consts::FRAC_PI_2 * k as f64 / n_t as f64);
+            cells.push(make(psi, t));
+        }
+    }
+    let total_flux: f64 = cells.iter().map(|c| flux(&c.sums)).sum();
+    let total_cover: f64 = cells.iter().map(|c| c.sums[6]).sum();
+    let scale = (total_flux.abs() + total_cover.abs()).max(1e-300);
+    let mut split = vec![false; cells.len()];
+    let mut gap: f64 = cells.iter().map(|c| c.gap).sum();
+    while gap > CUBATURE_TOLERANCE * scale && cells.len() + 4 <= MAX_PIECES {
+        let Some(k) = (0..cells.len())
+            .filter(|&k| !split[k])
+            .max_by(|&a, &b| cells[a].gap.total_cmp(&cells[b].gap))
+        else {
+            break;
+        };
+        gap -= cells[k].gap;
+        split[k] = true;
+        for c in quarter(&cells[k]) {
+            gap += c.gap;
+            cells.push(c);
+            split.push(false);
+        }
+    }
+    let mut k = 0;
+    while k < cells.len() && cells.len() + 4 <= MAX_PIECES {
+        let share = if total_flux > 0.0 {
+            (flux(&cells[k].sums) / total_flux).abs()
+        } else {
+            0.0
+        };
+        if !split[k] && share * size(&cells[k]) > SPLAT_TOLERANCE {
+            split[k] = true;
+            for c in quarter(&cells[k]) {
+                cells.push(c);
+                split.push(false);
+            }
+        }
+        k += 1;
+    }
+    let screen = |psi: f64, t: f64| cam.project(saddle.point(psi, t)).map(|p| [p.0, p.1]);
+    for (c, _) in cells.iter().zip(&split).filter(|(_, &s)| !s) {
+        let s = c.sums;
+        if s.iter().all(|&v| v == 0.0) {
+            continue;
+        }
+        let (pm, tm) = (0.5 * (c.psi[0] + c.psi[1]), 0.5 * (c.t[0] + c.t[1]));
+        let Some(centre) = cam.project(saddle.point(pm, tm)) else {
+            continue;
+        };
+        if !seen(centre) {
+            continue;
+        }
+        let quad = [(0, 0), (1, 0), (1, 1), (0, 1)].map(|(i, j)| screen(c.psi[i], c.t[j]));
+        let [Some(q0), Some(q1), Some(q2), Some(q3)] = quad else {
+            continue;
+        };
+        let halves = [[q0, q1, q2], [q0, q2, q3]];
+        let areas = halves.map(triangle_area);
+        let whole = areas[0] + areas[1];
+        out.begin_step();
+        for (tri, a) in halves.into_iter().zip(areas) {
+            let part = if whole > 0.0 { a / whole } else { 0.5 };
+            spread_triangle(tri, [centre.0, centre.1], cam, |pixel, frac| {
+                let f = part * frac;
+                out.add(
+                    pixel,
+                    [s[0] * f, s[1] * f, s[2] * f],
+                    [s[3] * f, s[4] * f, s[5] * f],
+                    s[6] * f,
+                    0.0,
+                );
+            });
+        }
+    }
 }
 
 /// |signed area| of a screen triangle.
