@@ -1,7 +1,7 @@
 //! Corner sprites: the sphere patch where three convex fillets of one
 //! radius meet at a vertex, the corner of a rolling-ball blend (Blender's
 //! Bevel makes exactly this sphere octant at a cube corner, physics notes
-//! §5).
+//! §5), and the saddle where two convex fillets meet a concave one.
 //!
 //! At vertex P with faces of unit normals n1, n2, n3, the ball of radius r
 //! that touches the three planes from inside has its centre C at
@@ -10,9 +10,12 @@
 //! cylinder of the same radius, ends in the plane through C across its
 //! edge, in the great-circle arc between its faces' normals: the patch's
 //! boundary. The fillets are cut back to there (at a cube corner that is
-//! where [`super::splat::trims`] cuts them anyway). Vertices with concave
-//! edges, fillets of other radii or other valences, or a foot of the
-//! centre beyond an edge's middle get no patch.
+//! where [`super::splat::trims`] cuts them anyway). Where two convex
+//! fillets of a face's outline meet a concave one square to that face,
+//! the ball rolls round the cove instead and the patch is a torus
+//! ([`Saddle`]). Vertices with two or more concave edges, fillets of
+//! other radii or other valences, or a foot of the centre beyond an
+//! edge's middle get no patch.
 //!
 //! A pixel receives, per light, E r² ∫ G f(L, V; N)(N·L)(N·V) dΩ over the
 //! part of the patch it sees: E the light's irradiance, f the faces' BSDF,
