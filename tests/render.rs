@@ -979,6 +979,102 @@ fn corners_are_rolling_ball_patches() {
     }
 }
 
+/// Every kind of corner where three 90° fillets meet, on a plate with a
+/// boss and a pocket (`parts::plate_with_boss_and_pocket`): the plate's
+/// and the boss's outer corners (three convex fillets) and the pocket's
+/// floor (three coves) are sphere patches, their centres r inside each
+/// face (outside, for the coves) and on each fillet's axis where it ends;
+/// the pocket's rim (two convex fillets and a cove) and the boss's foot
+/// (two coves and a convex fillet) are saddles that join their fillets
+/// (`saddle_joins_its_fillets`). A vertex left without a patch would show
+/// as a missing count.
+#[test]
+fn every_three_fillet_corner_kind_gets_its_patch() {
+    use edgeflux::edge_pass::{corner::find_corners, splat};
+    use edgeflux::parts::{plate_with_boss_and_pocket, write_scene, SceneSpec};
+    use edgeflux::render::scene::build;
+    use glam::{Vec2, Vec3};
+    let dir = tempfile::tempdir().unwrap();
+    let part = plate_with_boss_and_pocket(
+        Vec2::new(1.0, 0.6),
+        0.12,
+        0.2,
+        0.08,
+        Vec2::new(0.3, 0.3),
+        Vec2::new(0.7, 0.3),
+    );
+    let mut spec = SceneSpec::new("boss_and_pocket", part);
+    spec.view_direction = Vec3::new(0.3, 1.0, 0.6);
+    let (raw, annotated) = (dir.path().join("p.glb"), dir.path().join("p.annotated.glb"));
+    write_scene(&spec, &raw).unwrap();
+    let options = edgeflux::AnnotateOptions {
+        radius: edgeflux::RadiusSpec::Absolute(0.01),
+        ..Default::default()
+    };
+    edgeflux::annotate_file(
+        &raw,
+        &annotated,
+        &ReadOptions::default(),
+        &options,
+        &Default::default(),
+    )
+    .unwrap();
+    let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
+    let stored = edgeflux::stored::read_stored(&loaded.document)
+        .unwrap()
+        .expect("an annotated file");
+    let scene = build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap();
+    let ends = splat::ends_by_vertex(&scene.edges, scene.extent);
+    let corners = find_corners(&scene.edges, &ends);
+    let tol = 1e-6;
+    let (mut convex, mut concave, mut inside, mut outside) = (0, 0, 0, 0);
+    for c in &corners {
+        if let Some(s) = &c.saddle {
+            saddle_joins_its_fillets("boss_and_pocket", &scene.edges, c, s, tol);
+            if s.sign < 0.0 {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+            continue;
+        }
+        let s = if c.concave { -1.0 } else { 1.0 };
+        for n in c.normals {
+            let depth = (c.vertex - c.centre).dot(n);
+            assert!(
+                (depth - s * c.radius).abs() < tol * c.radius,
+                "depth {depth}"
+            );
+        }
+        for &(i, end, foot) in &c.trims {
+            let e = &scene.edges[i];
+            assert_eq!(e.concave, c.concave, "a sphere patch joins one kind");
+            // The fillet's axis at its end, Q ∓ b r / cos(θ/2), is the
+            // ball's centre.
+            let (p, other) = if end == 0 { (e.p0, e.p1) } else { (e.p1, e.p0) };
+            let q = p + (other - p).normalize() * foot;
+            let half = 0.5 * (e.phi[1] - e.phi[0]);
+            let b = (e.phi[0] + half).cos() * e.u + (e.phi[0] + half).sin() * e.w;
+            let axis = q - s * b * (e.radius / half.cos());
+            assert!(
+                (axis - c.centre).length() < tol * c.radius,
+                "axis {axis} centre {}",
+                c.centre
+            );
+        }
+        if c.concave {
+            concave += 1;
+        } else {
+            convex += 1;
+        }
+    }
+    assert_eq!(
+        (convex, concave, inside, outside),
+        (12, 4, 4, 4),
+        "sphere patches (convex, concave), saddles (ball inside, outside)"
+    );
+}
+
 /// A saddle patch against the fillets it joins: at each fillet's end
 /// (its trim from the vertex) the fillet's cross section, X = Q ∓ b r /
 /// cos(θ/2) ± r N(φ) (Q on the sharp edge, b the bisector; the upper
@@ -994,8 +1090,11 @@ fn saddle_joins_its_fillets(
     tol_normal: f64,
 ) {
     let tol = tol_normal * c.radius;
-    for &(i, end, foot) in &c.trims {
+    for (j, &(i, end, foot)) in c.trims.iter().enumerate() {
         let e = &edges[i];
+        // The third fillet (square to F) meets the patch at t = 0, the two
+        // along F at ψ = 0 and θ.
+        let third = j == 2;
         let (p, other) = if end == 0 { (e.p0, e.p1) } else { (e.p1, e.p0) };
         let q = p + (other - p).normalize() * foot;
         let half = 0.5 * (e.phi[1] - e.phi[0]);
@@ -1005,7 +1104,7 @@ fn saddle_joins_its_fillets(
         for k in 0..=8 {
             let n = normal(e.phi[0] + 2.0 * half * k as f64 / 8.0);
             let x = q - sign * bis * (e.radius / half.cos()) + sign * e.radius * n;
-            let (psi, t) = if e.concave {
+            let (psi, t) = if third {
                 (n.dot(s.across).atan2(n.dot(s.start)), 0.0)
             } else {
                 // ψ = 0 at the fillet beside the first side face.
@@ -1021,8 +1120,35 @@ fn saddle_joins_its_fillets(
                 "{name}: edge {i} at φ step {k}: patch {px} {pn}, fillet {x} {n}"
             );
         }
-        if e.concave {
-            assert!((foot - c.radius).abs() < tol, "{name}: cove trim {foot}");
+        if third {
+            assert!((foot - c.radius).abs() < tol, "{name}: third trim {foot}");
+        }
+    }
+    // The faces' parts the patch replaces: F's in its plane, the side
+    // faces' reaching from the vertex along the third edge, r, within the
+    // side face.
+    let (third, _, _) = c.trims[2];
+    let e3 = &edges[third];
+    let far = if (e3.p0 - c.vertex).length() < (e3.p1 - c.vertex).length() {
+        e3.p1
+    } else {
+        e3.p0
+    };
+    let third_dir = (far - c.vertex).normalize();
+    for &(f, quad) in &c.face_corners {
+        for q in quad {
+            let off = q - c.vertex;
+            assert!(
+                c.normals[f].dot(off).abs() < tol,
+                "{name}: cut off its face {f}"
+            );
+            if f != 0 {
+                let along = off.dot(third_dir);
+                assert!(
+                    along > -tol && along < c.radius + tol,
+                    "{name}: side face cut {along} along the third edge"
+                );
+            }
         }
     }
     for k in 0..=8 {

@@ -94,7 +94,7 @@ pub fn specular_image_with_corners(
                     let len = p.length();
                     let n = p / len;
                     let d_omega = cell * flat_normal.dot(p) / (len * len * len);
-                    let x = c.centre + c.radius * n;
+                    let x = c.centre + if c.concave { -c.radius } else { c.radius } * n;
                     let Some(((sx, sy), nv, radiance)) =
                         shade_element(scene, &material, model, x, n)
                     else {

@@ -1,7 +1,8 @@
 //! Corner sprites: the sphere patch where three convex fillets of one
 //! radius meet at a vertex, the corner of a rolling-ball blend (Blender's
 //! Bevel makes exactly this sphere octant at a cube corner, physics notes
-//! §5), and the saddle where two convex fillets meet a concave one.
+//! §5), its concave twin where three coves meet, and the saddles where
+//! fillets of both kinds meet.
 //!
 //! At vertex P with faces of unit normals n1, n2, n3, the ball of radius r
 //! that touches the three planes from inside has its centre C at
@@ -10,12 +11,12 @@
 //! cylinder of the same radius, ends in the plane through C across its
 //! edge, in the great-circle arc between its faces' normals: the patch's
 //! boundary. The fillets are cut back to there (at a cube corner that is
-//! where [`super::splat::trims`] cuts them anyway). Where two convex
-//! fillets of a face's outline meet a concave one square to that face,
-//! the ball rolls round the cove instead and the patch is a torus
-//! ([`Saddle`]). Vertices with two or more concave edges, fillets of
-//! other radii or other valences, or a foot of the centre beyond an
-//! edge's middle get no patch.
+//! where [`super::splat::trims`] cuts them anyway). Three coves meet in
+//! the sphere about a centre r outside each face, X = C − r N. Where two
+//! fillets along a face meet a third of the other kind square to it, the
+//! ball rolls round the third's axis and the patch is a torus
+//! ([`Saddle`]). Fillets of other radii or other valences, or a foot of
+//! the centre beyond an edge's middle, get no patch.
 //!
 //! A pixel receives, per light, E r² ∫ G f(L, V; N)(N·L)(N·V) dΩ over the
 //! part of the patch it sees: E the light's irradiance, f the faces' BSDF,
@@ -81,10 +82,12 @@ pub struct Corner {
     /// patch each face's P, F1, T, F2 (vertex, the two fillets' ends on
     /// the face's edges, and where the ball touches the face).
     pub face_corners: Vec<(usize, [DVec3; 4])>,
-    /// Where two convex fillets meet a concave one, the torus patch that
-    /// replaces the sphere (`centre` is then its axis point at the ball
-    /// centres' depth).
+    /// Where two fillets of one kind meet one of the other, the torus
+    /// patch that replaces the sphere (`centre` is then its axis point at
+    /// the ball centres' height).
     pub saddle: Option<Saddle>,
+    /// Three coves: the ball outside the solid, the patch X = C − r N.
+    pub concave: bool,
     /// Where each fillet must end for the patch to join it: (edge, end,
     /// distance from the vertex), the foot of the ball's centre on the edge.
     pub trims: [(usize, usize, f64); 3],
@@ -127,11 +130,13 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
             return None;
         }
     }
-    match at.iter().filter(|&&(i, _)| edges[i].concave).count() {
-        0 => {}
-        1 => return saddle_at(edges, at),
-        _ => return None,
-    }
+    // Three convex fillets: the ball inside, X = C + r N; three coves: the
+    // ball outside, X = C − r N (s = −1); one or two coves: a saddle.
+    let s = match at.iter().filter(|&&(i, _)| edges[i].concave).count() {
+        0 => 1.0,
+        3 => -1.0,
+        _ => return saddle_at(edges, at),
+    };
     let vertex = if at[0].1 == 0 { first.p0 } else { first.p1 };
     // The faces: the distinct normals among the edges' two each.
     let mut normals: Vec<(DVec3, u32)> = Vec::with_capacity(3);
@@ -159,12 +164,13 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         return None;
     }
     let n = [normals[0].0, normals[1].0, normals[2].0];
-    // nᵢ·C = nᵢ·P − r.
+    // nᵢ·C = nᵢ·P − s r.
     let m = DMat3::from_cols(n[0], n[1], n[2]).transpose();
     if m.determinant().abs() < 1e-6 {
         return None;
     }
-    let rhs = DVec3::new(n[0].dot(vertex), n[1].dot(vertex), n[2].dot(vertex)) - DVec3::splat(r);
+    let rhs =
+        DVec3::new(n[0].dot(vertex), n[1].dot(vertex), n[2].dot(vertex)) - DVec3::splat(s * r);
     let centre = m.inverse() * rhs;
     // Each fillet ends where the ball's centre projects onto its edge: the
     // plane across the edge through C cuts the fillet's cylinder in the
@@ -193,7 +199,7 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
             return None;
         };
         let end_of = |k: usize| vertex + dirs[k] * trims[k].2;
-        face_corners.push((f, [vertex, end_of(k1), centre + r * n[f], end_of(k2)]));
+        face_corners.push((f, [vertex, end_of(k1), centre + s * r * n[f], end_of(k2)]));
     }
     Some(Corner {
         vertex,
@@ -205,37 +211,50 @@ fn corner_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         face_corners,
         trims,
         saddle: None,
+        concave: s < 0.0,
     })
 }
 
-/// The blend where the two convex fillets of a face's outline meet at a
-/// concave corner of that outline, whose concave edge (a cove) runs
-/// square to the face: the rolling ball, r below face F and r inside the
-/// cove, travels round the cove's axis A on a circle of radius 2r, and
-/// its surface is the inner quarter of that torus (major radius 2r, tube
-/// radius r, negative curvature). With h(ψ) = cos ψ n1 + sin ψ w, turning
-/// from the first side face's normal n1 to the second's n2 (w ⊥ n1 in
-/// their plane), and t from 0 (where the patch meets the cove's end) to
-/// π/2 (where it meets F):
+/// The blend where two fillets along a face F meet a third of the other
+/// kind, square to F, at a vertex: the rolling ball travels round the
+/// third fillet's axis on a circle of radius 2r, and its surface is a
+/// quarter of that torus (major radius 2r, tube radius r). Two cases:
+/// - the ball inside the solid (`sign` −1): two convex fillets of F's
+///   outline meet at a concave corner of it, the third a cove (a gear's
+///   tooth roots, an L-bracket's inner corner); the ball runs r below F
+///   and r inside the cove, and the patch is the torus's inner quarter,
+///   of negative curvature;
+/// - the ball outside (`sign` +1): two coves along F meet at a convex
+///   edge standing on F (the foot of a boss); the ball runs r above F,
+///   r outside that edge's fillet, and the patch is the torus's lower
+///   outer quarter.
+///
+/// With h(ψ) = cos ψ n1 + sin ψ w, turning from the first side face's
+/// normal n1 to the second's n2 (w ⊥ n1 in their plane), s the sign, and
+/// t from 0 (where the patch meets the third fillet's end) to π/2 (where
+/// it meets F):
 ///   N(ψ, t) = cos t h(ψ) + sin t n_F,
-///   X(ψ, t) = A − r (2 − cos t) h(ψ) + r sin t n_F,
+///   X(ψ, t) = A + s r (2 − cos t) h(ψ) − s r sin t n_F,
 ///   dA = r² (2 − cos t) dψ dt,
-/// A being the axis point at the ball centres' depth. At ψ = 0 the patch
+/// A being the axis point at the ball centres' height. At ψ = 0 the patch
 /// is the first fillet's end cross-section (the quarter circle of normals
-/// n1 → n_F about its axis A − 2r n1), at ψ = θ the second's, and at t = 0
-/// the cove's end at depth r.
+/// n1 → n_F about its axis A + 2 s r n1), at ψ = θ the second's, and at
+/// t = 0 the third fillet's end, r from F.
 #[derive(Clone, Copy, Debug)]
 pub struct Saddle {
-    /// A, the cove's axis at the ball centres' depth.
+    /// A, the third fillet's axis at the ball centres' height.
     pub axis: DVec3,
-    /// n_F, the face whose outline turns (the torus's axis direction).
+    /// n_F, the face the two fillets run along (the torus's axis
+    /// direction).
     pub up: DVec3,
     /// n1 and w: h(ψ) = cos ψ n1 + sin ψ w.
     pub start: DVec3,
     pub across: DVec3,
-    /// θ, the cove's turning angle (n1 to n2).
+    /// θ, the third fillet's turning angle (n1 to n2).
     pub sweep: f64,
     pub radius: f64,
+    /// −1 with the ball inside the solid, +1 outside.
+    pub sign: f64,
 }
 
 impl Saddle {
@@ -250,8 +269,8 @@ impl Saddle {
 
     /// X(ψ, t).
     pub fn point(&self, psi: f64, t: f64) -> DVec3 {
-        let r = self.radius;
-        self.axis - r * (2.0 - t.cos()) * self.h(psi) + r * t.sin() * self.up
+        let sr = self.sign * self.radius;
+        self.axis + sr * (2.0 - t.cos()) * self.h(psi) - sr * t.sin() * self.up
     }
 
     /// dA / (dψ dt) at t.
@@ -260,13 +279,14 @@ impl Saddle {
     }
 }
 
-/// The saddle patch ([`Saddle`]) where the edge ends `at` meet: two convex
-/// fillets on one face F and a concave one between their other faces S1
-/// and S2, all of one radius, the concave edge square to F and leaving
-/// the vertex into the solid, each fillet's end inside its edge's first
-/// half. The convex fillets end on the planes through the cove's axis
-/// across them (r from the vertex at a right-angled corner), the cove r
-/// below F. Anything else gets no patch.
+/// The saddle patch ([`Saddle`]) where the edge ends `at` meet: two
+/// fillets of one kind on one face F and a third of the other kind
+/// between their other faces S1 and S2, all of one radius, the third edge
+/// square to F and leaving the vertex away from the ball's side (into the
+/// solid for a cove, out of F for a convex edge), each fillet's end inside
+/// its edge's first half. The two fillets along F end on the planes
+/// through the third's axis across them (r from the vertex at a
+/// right-angled corner), the third r from F. Anything else gets no patch.
 fn saddle_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
     let first = &edges[at[0].0];
     let r = first.radius;
@@ -276,66 +296,73 @@ fn saddle_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         [(e.u, e.faces[0]), (face_b_normal(e), e.faces[1])]
     };
     let same = |a: DVec3, b: DVec3| a.dot(b) > 1.0 - 1e-6;
-    let (&cove, convex): (&(usize, usize), Vec<&(usize, usize)>) = {
-        let k = at.iter().position(|&(i, _)| edges[i].concave)?;
-        let rest = at
-            .iter()
-            .enumerate()
-            .filter(|&(j, _)| j != k)
-            .map(|(_, a)| a)
-            .collect();
-        (&at[k], rest)
+    // The odd one out: the only concave edge, or the only convex one.
+    let concave = at.iter().filter(|&&(i, _)| edges[i].concave).count();
+    let (odd_concave, sign) = match concave {
+        1 => (true, -1.0),
+        2 => (false, 1.0),
+        _ => return None,
     };
-    let [a, b] = convex[..] else {
+    let k = at
+        .iter()
+        .position(|&(i, _)| edges[i].concave == odd_concave)?;
+    let third = at[k];
+    let along: Vec<(usize, usize)> = (0..3).filter(|&j| j != k).map(|j| at[j]).collect();
+    let [a, b] = along[..] else {
         return None;
     };
     let (fa, fb) = (normals_of(a.0), normals_of(b.0));
-    // F: the face the two convex edges share.
+    // F: the face the two fillets along it share.
     let (face_f, side_a, side_b) = [(0, 0), (0, 1), (1, 0), (1, 1)]
         .into_iter()
         .find(|&(i, j)| same(fa[i].0, fb[j].0))
         .map(|(i, j)| (fa[i], fa[1 - i], fb[1 - j]))?;
-    // The cove lies between the convex edges' other faces.
-    let fc = normals_of(cove.0);
-    let cove_between = (same(fc[0].0, side_a.0) && same(fc[1].0, side_b.0))
+    // The third lies between their other faces.
+    let fc = normals_of(third.0);
+    let between = (same(fc[0].0, side_a.0) && same(fc[1].0, side_b.0))
         || (same(fc[0].0, side_b.0) && same(fc[1].0, side_a.0));
-    if !cove_between || same(side_a.0, side_b.0) {
+    if !between || same(side_a.0, side_b.0) {
         return None;
     }
     let (up, n1, n2) = (face_f.0, side_a.0, side_b.0);
-    // The cove leaves the vertex square to F, into the solid.
     let end_dir = |&(i, end): &(usize, usize)| {
         let e = &edges[i];
         let other = if end == 0 { e.p1 } else { e.p0 };
         ((other - vertex).try_normalize(), (other - vertex).length())
     };
-    let (Some(cove_dir), cove_len) = end_dir(&cove) else {
+    // The third edge leaves the vertex square to F, away from the ball.
+    let (Some(third_dir), third_len) = end_dir(&third) else {
         return None;
     };
-    if cove_dir.dot(-up) < 1.0 - 1e-6 || r > 0.5 * cove_len {
+    if third_dir.dot(sign * up) < 1.0 - 1e-6 || r > 0.5 * third_len {
         return None;
     }
-    // A: n1·(A − P) = r, n2·(A − P) = r (the cove's axis, outside the
-    // solid) and n_F·(A − P) = −r (the ball centres' depth).
+    // A: nᵢ·(A − P) = −s r (the third fillet's axis) and
+    // n_F·(A − P) = s r (the ball centres' height).
     let m = DMat3::from_cols(n1, n2, up).transpose();
     if m.determinant().abs() < 1e-6 {
         return None;
     }
-    let rhs = DVec3::new(n1.dot(vertex) + r, n2.dot(vertex) + r, up.dot(vertex) - r);
+    let sr = sign * r;
+    let rhs = DVec3::new(
+        n1.dot(vertex) - sr,
+        n2.dot(vertex) - sr,
+        up.dot(vertex) + sr,
+    );
     let axis = m.inverse() * rhs;
     let across = (n2 - n1.dot(n2) * n1).try_normalize()?;
     let sweep = n1.dot(n2).clamp(-1.0, 1.0).acos();
-    // Each convex fillet ends on the plane through the axis across its
-    // edge, at F1 = A_F − r n1 on the edge (A_F = A + r n_F, the axis in
-    // F's plane).
-    let axis_f = axis + r * up;
+    // Each fillet along F ends on the plane through the axis across its
+    // edge, at F1 = A_F + s r n1 on the edge (A_F = A − s r n_F, the axis
+    // in F's plane).
+    let axis_f = axis - sr * up;
     let mut trims = [(0usize, 0usize, 0.0); 3];
     let mut ends = [DVec3::ZERO; 2];
-    for (k, (&(i, end), n)) in [(a, n1), (b, n2)].into_iter().enumerate() {
+    for (j, (&(i, end), n)) in [(a, n1), (b, n2)].iter().map(|(e, n)| (e, *n)).enumerate() {
         let (Some(dir), len) = end_dir(&(i, end)) else {
             return None;
         };
-        let foot_point = axis_f - r * n;
+        let foot_point = axis_f + sr * n;
         let foot = (foot_point - vertex).dot(dir);
         // On the edge's line, inside its first half.
         if foot <= 0.0
@@ -344,10 +371,10 @@ fn saddle_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         {
             return None;
         }
-        trims[k] = (i, end, foot);
-        ends[k] = foot_point;
+        trims[j] = (i, end, foot);
+        ends[j] = foot_point;
     }
-    trims[2] = (cove.0, cove.1, r);
+    trims[2] = (third.0, third.1, r);
     let saddle = Saddle {
         axis,
         up,
@@ -355,20 +382,27 @@ fn saddle_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         across,
         sweep,
         radius: r,
+        sign,
     };
     // What the patch replaces: on each side face the rectangle from the
-    // vertex to its fillet's end and down to the cove's end; on F the
+    // vertex to its fillet's end and r along the third edge; on F the
     // region between the vertex, the fillets' ends and the arc where the
     // torus meets F (radius 2r about A_F), as a fan of triangles from the
     // vertex.
-    let down = -r * up;
+    let along_third = sr * up;
     let mut face_corners = vec![
-        (1, [vertex, ends[0], ends[0] + down, vertex + down]),
-        (2, [vertex, ends[1], ends[1] + down, vertex + down]),
+        (
+            1,
+            [vertex, ends[0], ends[0] + along_third, vertex + along_third],
+        ),
+        (
+            2,
+            [vertex, ends[1], ends[1] + along_third, vertex + along_third],
+        ),
     ];
     const ARC: usize = 8;
     let rim: Vec<DVec3> = std::iter::once(ends[0])
-        .chain((0..=ARC).map(|k| axis_f - 2.0 * r * saddle.h(sweep * k as f64 / ARC as f64)))
+        .chain((0..=ARC).map(|k| axis_f + 2.0 * sr * saddle.h(sweep * k as f64 / ARC as f64)))
         .chain(std::iter::once(ends[1]))
         .collect();
     for pair in rim.windows(2) {
@@ -384,6 +418,7 @@ fn saddle_at(edges: &[WorldEdge], at: &[(usize, usize)]) -> Option<Corner> {
         face_corners,
         trims,
         saddle: Some(saddle),
+        concave: false,
     })
 }
 
@@ -451,6 +486,8 @@ pub(super) fn draw_corner(
         let lit = saddle_lights(scene, bvh, corner, saddle);
         draw_saddle(cam, material, saddle, &lit, px, &seen, &mut out);
     } else {
+        // X = C + s r N, s = −1 for three coves.
+        let sr = if corner.concave { -r } else { r };
         let [n1, n2, n3] = corner.normals;
 
         // N lies in the spherical triangle when it is on the inner side of
@@ -492,15 +529,16 @@ pub(super) fn draw_corner(
                     .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
                     .unwrap_or(n1)
                 };
-                // The patch lies inside the sharp corner: start where the ray
-                // leaves it, through the first of the faces' planes it crosses
-                // (the corner being convex, it meets none of them again).
-                let x = centre + best * r;
+                // A convex patch lies inside the sharp corner: start where
+                // the ray leaves it, through the first of the faces' planes
+                // it crosses (the corner being convex, it meets none of them
+                // again). A concave one lies in front of all three.
+                let x = centre + best * sr;
                 let l = inc.to_light;
                 let exit = corner
                     .normals
                     .iter()
-                    .filter(|n| n.dot(l) > 0.0)
+                    .filter(|n| !corner.concave && n.dot(l) > 0.0)
                     .map(|n| -(x - corner.vertex).dot(*n) / n.dot(l))
                     .fold(f64::INFINITY, f64::min);
                 let exit = if exit.is_finite() { exit.max(0.0) } else { 0.0 };
@@ -516,7 +554,7 @@ pub(super) fn draw_corner(
 
         // What the patch sends per unit solid angle of normals, at normal n.
         let integrand = |n: DVec3| -> Sums {
-            let x = centre + r * n;
+            let x = centre + sr * n;
             patch_sums(cam, material, &lit, x, n, || cam.area_scale(x) * r * r)
         };
         let leaves = integrate_over_normals(corner.normals, &integrand, r * px);
@@ -527,13 +565,13 @@ pub(super) fn draw_corner(
                 continue;
             }
             let n = ((t[0] + t[1] + t[2]) / 3.0).normalize();
-            let Some(at) = cam.project(centre + r * n) else {
+            let Some(at) = cam.project(centre + sr * n) else {
                 continue;
             };
             if !seen(at) {
                 continue;
             }
-            let corners = t.map(|p| screen(centre + r * p.normalize()));
+            let corners = t.map(|p| screen(centre + sr * p.normalize()));
             let [Some(a), Some(b), Some(c)] = corners else {
                 continue;
             };
@@ -647,8 +685,8 @@ fn patch_sums(
 
 /// The lights that reach a saddle patch, each tested once from the patch
 /// point whose normal is nearest its half vector. The ray starts where it
-/// leaves the sharp solid about the vertex (below F and behind S1 or S2):
-/// the bevel cut away the faces it would cross before.
+/// leaves the sharp solid about the vertex: the bevel cut away the faces
+/// it would cross before.
 fn saddle_lights<'a>(
     scene: &'a Scene,
     bvh: &Bvh,
@@ -687,7 +725,14 @@ fn saddle_lights<'a>(
                     f64::INFINITY
                 }
             };
-            let exit = leave(up).min(leave(n1).max(leave(n2)));
+            // The sharp solid about the vertex: below F and behind S1 or S2
+            // (the ball inside), or behind both (outside: F is where the
+            // solid's other part begins, and the patch lies above it).
+            let exit = if saddle.sign < 0.0 {
+                leave(up).min(leave(n1).max(leave(n2)))
+            } else {
+                leave(n1).min(leave(n2))
+            };
             let exit = if exit.is_finite() { exit } else { 0.0 };
             let origin = x + saddle.normal(psi, t) * eps + l * exit;
             let reach = if inc.distance.is_finite() {

@@ -255,6 +255,47 @@ pub fn plate_with_holes(
     extrude(&outer, &holes, thickness, SMOOTH_DEG)
 }
 
+/// A rectangular plate (`size` × `thickness`) with a square boss of side
+/// `side` and height `height` on its top at `boss`, and a square pocket of
+/// the same side and depth `height` at `pocket`: every kind of corner
+/// where three 90° fillets meet. The plate's and boss's outer corners
+/// have three convex edges; the boss's foot two concave and one convex;
+/// the pocket's rim two convex and one concave; its floor three concave.
+pub fn plate_with_boss_and_pocket(
+    size: Vec2,
+    thickness: f32,
+    side: f32,
+    height: f32,
+    boss: Vec2,
+    pocket: Vec2,
+) -> PartMesh {
+    let square = |at: Vec2| {
+        let h = 0.5 * side;
+        vec![
+            at + Vec2::new(-h, -h),
+            at + Vec2::new(h, -h),
+            at + Vec2::new(h, h),
+            at + Vec2::new(-h, h),
+        ]
+    };
+    let outer = [
+        Vec2::ZERO,
+        Vec2::new(size.x, 0.0),
+        size,
+        Vec2::new(0.0, size.y),
+    ];
+    let (boss, pocket) = (square(boss), square(pocket));
+    let mut m = PartMesh::default();
+    m.cap(&outer, &[boss.clone(), pocket.clone()], thickness, true);
+    m.cap(&outer, &[], 0.0, false);
+    m.wall(&outer, 0.0, thickness, true, SMOOTH_DEG);
+    m.wall(&boss, thickness, thickness + height, true, SMOOTH_DEG);
+    m.cap(&boss, &[], thickness + height, true);
+    m.wall(&pocket, thickness - height, thickness, false, SMOOTH_DEG);
+    m.cap(&pocket, &[], thickness - height, true);
+    m
+}
+
 /// A stepped round shaft along +z: `steps` are (radius, length) from the
 /// bottom. Smooth cylindrical sides, convex rims, concave step corners.
 pub fn stepped_shaft(steps: &[(f32, f32)], segments: usize) -> PartMesh {
