@@ -43,10 +43,10 @@ use rayon::prelude::*;
 
 use std::cell::Cell;
 
+use super::cutaway::CutAway;
 use super::splat::{
     face_b_normal, visible_beside_remembering, EdgeSplats, EndsByVertex, Splat, NOT_SEEN,
 };
-use crate::render::bvh::Bvh;
 use crate::render::coverage::{area, HalfPlane, Polygon};
 use crate::render::face::FaceBuffers;
 use crate::render::scene::{Camera, Light, Scene, WorldEdge};
@@ -453,7 +453,7 @@ pub type Sums = [f64; 7];
 /// The flux of one corner patch, as splats.
 pub(super) fn draw_corner(
     scene: &Scene,
-    bvh: &Bvh,
+    occluders: &CutAway,
     faces: &FaceBuffers,
     prepared: &[Prepared],
     corner: &Corner,
@@ -483,7 +483,7 @@ pub(super) fn draw_corner(
         visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged)
     };
     if let Some(saddle) = &corner.saddle {
-        let lit = saddle_lights(scene, bvh, corner, saddle);
+        let lit = saddle_lights(scene, occluders, corner, saddle);
         draw_saddle(cam, material, saddle, &lit, px, &seen, &mut out);
     } else {
         // X = C + s r N, s = −1 for three coves.
@@ -548,7 +548,7 @@ pub(super) fn draw_corner(
                 } else {
                     f64::INFINITY
                 };
-                !bvh.occluded(origin, l, reach, &corner.tris)
+                !occluders.occluded(origin, l, reach, &corner.tris)
             })
             .collect();
 
@@ -689,7 +689,7 @@ fn patch_sums(
 /// it would cross before.
 fn saddle_lights<'a>(
     scene: &'a Scene,
-    bvh: &Bvh,
+    occluders: &CutAway,
     corner: &Corner,
     saddle: &Saddle,
 ) -> Vec<&'a Light> {
@@ -740,7 +740,7 @@ fn saddle_lights<'a>(
             } else {
                 f64::INFINITY
             };
-            reach <= 0.0 || !bvh.occluded(origin, l, reach, &corner.tris)
+            reach <= 0.0 || !occluders.occluded(origin, l, reach, &corner.tris)
         })
         .collect()
 }

@@ -3,14 +3,15 @@
 //! closed form in `blinn` and the reference lobe integral in `integral`),
 //! with the BSDF's cosines at each fillet point (`cosines`), drawn per
 //! slice and pixel (`splat`), the rolling-ball corner patches
-//! (`corner`), and the brute-force surface integral the tests hold them to
-//! (`brute`).
+//! (`corner`), shadows of the bevelled solid (`cutaway`), and the
+//! brute-force surface integral the tests hold them to (`brute`).
 
 pub mod band;
 pub mod blinn;
 pub mod brute;
 pub mod corner;
 pub mod cosines;
+pub mod cutaway;
 pub mod integral;
 pub mod response;
 pub mod splat;

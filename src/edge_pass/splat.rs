@@ -46,6 +46,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::band::{splat_band, within_one_pixel, BandScratch, Density};
+use super::cutaway::CutAway;
 use super::response::facing_measure;
 use crate::render::bvh::Bvh;
 use crate::render::face::FaceBuffers;
@@ -656,7 +657,7 @@ pub(super) struct DrawScratch<'a> {
 /// back by `trim` at P0 and P1 (world units), or ends on `mitre`'s plane.
 fn draw_edge<'a>(
     scene: &'a Scene,
-    bvh: &Bvh,
+    occluders: &CutAway,
     faces: &FaceBuffers,
     prepared: &[Prepared],
     e: &WorldEdge,
@@ -903,7 +904,7 @@ fn draw_edge<'a>(
             } else {
                 f64::INFINITY
             };
-            if reach <= 0.0 || !bvh.occluded(origin, l, reach, &e.faces) {
+            if reach <= 0.0 || !occluders.occluded(origin, l, reach, &e.faces) {
                 lit.push(light);
             }
         }
@@ -1362,19 +1363,28 @@ pub fn render_edges(
         corners,
     } = trims_and_corners(&scene.edges, scene.extent);
     progress.set_length(scene.edges.len() as u64);
+    let occluders = CutAway::new(scene, bvh);
     let per_edge: Vec<Vec<Splat>> = scene
         .edges
         .par_iter()
         .zip(trims.par_iter().zip(mitres.par_iter()))
         .map_init(DrawScratch::default, |scratch, (e, (&trim, &mitre))| {
-            let s = draw_edge(scene, bvh, faces, prepared, e, (trim, mitre), scratch);
+            let s = draw_edge(
+                scene,
+                &occluders,
+                faces,
+                prepared,
+                e,
+                (trim, mitre),
+                scratch,
+            );
             progress.inc(1);
             s
         })
         .collect();
     let per_corner: Vec<Vec<Splat>> = corners
         .par_iter()
-        .map(|c| super::corner::draw_corner(scene, bvh, faces, prepared, c))
+        .map(|c| super::corner::draw_corner(scene, &occluders, faces, prepared, c))
         .collect();
     // Accumulate in edge order, then the corners in vertex order: the same
     // sums whatever the thread count. Splats touch few pixels (a 1M-triangle

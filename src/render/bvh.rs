@@ -141,6 +141,58 @@ impl Bvh {
         self.occluded_remembering(origin, dir, t_max, ignore, &mut none)
     }
 
+    /// [`Bvh::occluded`] where a hit counts only if `counts(triangle, t)`
+    /// says so (t the hit's distance along `dir`): the traversal goes on
+    /// past the hits it rejects, so a ray is blocked by the first hit that
+    /// counts. The edge pass rejects hits in the strips that a filleted
+    /// edge cuts away, where the ray misses the fillet itself.
+    pub fn occluded_where(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        ignore: &[u32],
+        counts: &dyn Fn(u32, f64) -> bool,
+    ) -> bool {
+        let o = origin.as_vec3();
+        let d = dir.as_vec3();
+        let inv = (Vec3::ONE / d).clamp(Vec3::splat(-MAX_INVERSE), Vec3::splat(MAX_INVERSE));
+        let t_max = t_max.min(f32::MAX as f64) as f32;
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let mut stack = TraversalStack::with_root();
+        while let Some(index) = stack.pop() {
+            let node = &self.nodes[index as usize];
+            let enters = enters4(node, o, inv, t_max);
+            for lane in 0..4 {
+                if !enters[lane] {
+                    continue;
+                }
+                let (child, count) = (node.child[lane], node.count[lane]);
+                if child == NO_CHILD {
+                    continue;
+                }
+                if count == 0 {
+                    stack.push(child);
+                    continue;
+                }
+                for k in child..child + count {
+                    let tri = self.order[k as usize];
+                    if ignore.contains(&tri) {
+                        continue;
+                    }
+                    if let Some(t) = hit_at(&self.corners[k as usize], o, d, t_max) {
+                        if counts(tri, t as f64) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// [`Bvh::occluded`], trying first the triangle that blocked the last
     /// ray given the same `last` (a shadow cache, Haines and Greenberg
     /// 1986: neighbouring shadow rays to one light are mostly blocked by
@@ -174,8 +226,10 @@ impl Bvh {
         let mut stack = TraversalStack::with_root();
         while let Some(index) = stack.pop() {
             let node = &self.nodes[index as usize];
-            // Slab tests of the four children at once (lanes a compiler
-            // can vectorise).
+            // Slab tests of the four children at once, written out here
+            // rather than by `enters4`: the face pass's shadow rays take
+            // 9% more instructions through the call (callgrind, the demo
+            // gear's face pass, 2.09e9 against 2.28e9).
             let mut enters = [false; 4];
             for (lane, enter) in enters.iter_mut().enumerate() {
                 let (tx0, tx1) = (
@@ -583,27 +637,58 @@ fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32)
     }
 }
 
-/// Möller–Trumbore: does the ray hit the triangle at 0 < t < t_max?
-fn hit(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> bool {
+/// Which of `node`'s four children's boxes the ray enters before `t_max`:
+/// slab tests of the four at once (lanes a compiler can vectorise).
+fn enters4(node: &Node4, o: Vec3, inv: Vec3, t_max: f32) -> [bool; 4] {
+    let mut enters = [false; 4];
+    for (lane, enter) in enters.iter_mut().enumerate() {
+        let (tx0, tx1) = (
+            (node.lo[0][lane] - o.x) * inv.x,
+            (node.hi[0][lane] - o.x) * inv.x,
+        );
+        let (ty0, ty1) = (
+            (node.lo[1][lane] - o.y) * inv.y,
+            (node.hi[1][lane] - o.y) * inv.y,
+        );
+        let (tz0, tz1) = (
+            (node.lo[2][lane] - o.z) * inv.z,
+            (node.hi[2][lane] - o.z) * inv.z,
+        );
+        let (lo, hi) = (min(tx0, tx1), max(tx0, tx1));
+        let near = max(max(max(lo, min(ty0, ty1)), min(tz0, tz1)), 0.0);
+        let far = min(min(min(hi, max(ty0, ty1)), max(tz0, tz1)), t_max);
+        *enter = near <= far * (1.0 + 4.0 * f32::EPSILON);
+    }
+    enters
+}
+
+/// [`hit`], with the hit's distance.
+fn hit_at(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> Option<f32> {
     let [a, e1, e2] = *tri;
     let p = d.cross(e2);
     let det = e1.dot(p);
     if det.abs() < 1e-20 {
-        return false;
+        return None;
     }
     let inv = 1.0 / det;
     let s = o - a;
     let u = s.dot(p) * inv;
     if !(0.0..=1.0).contains(&u) {
-        return false;
+        return None;
     }
     let q = s.cross(e1);
     let v = d.dot(q) * inv;
     if v < 0.0 || u + v > 1.0 {
-        return false;
+        return None;
     }
     let t = e2.dot(q) * inv;
-    t > 0.0 && t < t_max
+    (t > 0.0 && t < t_max).then_some(t)
+}
+
+/// Möller–Trumbore: does the ray hit the triangle at 0 < t < t_max?
+#[inline]
+fn hit(tri: &[Vec3; 3], o: Vec3, d: Vec3, t_max: f32) -> bool {
+    hit_at(tri, o, d, t_max).is_some()
 }
 
 #[cfg(test)]
@@ -728,6 +813,27 @@ mod tests {
                 bvh.occluded_remembering(o, dir, reach, &ignore, &mut last),
                 brute,
                 "ray {k}, remembering"
+            );
+            // A filter that takes every hit changes nothing; one that
+            // rejects the triangles of odd id, and hits nearer than half
+            // the reach, blocks exactly where a hit of even id lies
+            // beyond that.
+            assert_eq!(
+                bvh.occluded_where(o, dir, reach, &ignore, &|_, _| true),
+                brute
+            );
+            let filtered = triangles.iter().enumerate().any(|(t, tri)| {
+                let [a, b, c] = tri.map(|v| positions[v as usize]);
+                t as u32 != k
+                    && t % 2 == 0
+                    && hit_at(&[a, b - a, c - a], o.as_vec3(), dir.as_vec3(), reach as f32)
+                        .is_some_and(|h| h as f64 >= 0.5 * reach)
+            });
+            assert_eq!(
+                bvh.occluded_where(o, dir, reach, &ignore, &|t, h| t % 2 == 0
+                    && h >= 0.5 * reach),
+                filtered,
+                "ray {k}, filtered"
             );
             blocked += brute as usize;
         }

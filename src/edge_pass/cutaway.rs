@@ -1,0 +1,212 @@
+//! Shadows cast by the bevelled solid, not the sharp one, for the edge
+//! pass: a convex fillet of radius r and turning angle θ cuts away the
+//! wedge between its two faces' strips (each r tan(θ/2) wide along the
+//! edge) and its arc. A shadow ray that meets a face inside such a strip
+//! enters that wedge; it is blocked there only if it meets the fillet's
+//! own surface before it leaves the wedge through the other strip. So a
+//! hit in a strip counts only where the ray segment meets the fillet's
+//! cylinder on its arc (within the sweep and along the edge); else the
+//! traversal goes on ([`Bvh::occluded_where`]), and a ray that enters the
+//! solid further on meets another face there.
+//!
+//! Without this, light grazing past a filleted edge is blocked by the
+//! sharp corner: on a plate with a boss lit from behind, low, the boss's
+//! top back edge, whose rim light passes 2 mm above the plate's filleted
+//! back edge, kept 3% of the band flux that Cycles renders for the
+//! bevelled part. The face pass keeps the sharp solid's shadows: its truth
+//! is the unbevelled render. Concave fillets (coves), which add material
+//! in front of their faces, are not tested.
+
+use glam::DVec3;
+
+use crate::render::bvh::Bvh;
+use crate::render::scene::{Scene, WorldEdge};
+
+/// Slack on the strip's width and the arc's ends, relative to r: the hit
+/// points are float32.
+const SLACK: f64 = 1e-4;
+
+/// Per triangle, the convex fillets whose strips lie on it (by edge
+/// index), as offsets into one list.
+pub struct CutAway<'a> {
+    bvh: &'a Bvh,
+    edges: &'a [WorldEdge],
+    starts: Vec<u32>,
+    by_triangle: Vec<u32>,
+}
+
+impl<'a> CutAway<'a> {
+    /// The strips of every convex fillet of `scene`, on its two faces'
+    /// triangles, for shadow rays against `bvh` (the scene's).
+    pub fn new(scene: &'a Scene, bvh: &'a Bvh) -> CutAway<'a> {
+        let tris = scene.triangles.len();
+        let mut starts = vec![0u32; tris + 1];
+        let convex = || {
+            scene
+                .edges
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| !e.concave && e.radius > 0.0)
+        };
+        for (_, e) in convex() {
+            for &t in &e.faces {
+                if (t as usize) < tris {
+                    starts[t as usize + 1] += 1;
+                }
+            }
+        }
+        for t in 0..tris {
+            starts[t + 1] += starts[t];
+        }
+        let mut next = starts.clone();
+        let mut by_triangle = vec![0u32; starts[tris] as usize];
+        for (i, e) in convex() {
+            for &t in &e.faces {
+                if (t as usize) < tris {
+                    by_triangle[next[t as usize] as usize] = i as u32;
+                    next[t as usize] += 1;
+                }
+            }
+        }
+        CutAway {
+            bvh,
+            edges: &scene.edges,
+            starts,
+            by_triangle,
+        }
+    }
+
+    /// Whether the segment from `origin` along unit `dir` up to `reach`
+    /// meets the bevelled solid, other than the triangles in `ignore`.
+    pub fn occluded(&self, origin: DVec3, dir: DVec3, reach: f64, ignore: &[u32]) -> bool {
+        self.bvh
+            .occluded_where(origin, dir, reach, ignore, &|tri, t| {
+                self.counts(tri, origin, dir, t, reach)
+            })
+    }
+
+    /// Whether a hit on triangle `tri` at distance `t` blocks the ray:
+    /// not in the strip of any of its convex fillets, or there the ray
+    /// meets that fillet's arc.
+    fn counts(&self, tri: u32, origin: DVec3, dir: DVec3, t: f64, reach: f64) -> bool {
+        let Some(range) = self
+            .starts
+            .get(tri as usize)
+            .zip(self.starts.get(tri as usize + 1))
+        else {
+            return true;
+        };
+        let x = origin + dir * t;
+        for &i in &self.by_triangle[*range.0 as usize..*range.1 as usize] {
+            let e = &self.edges[i as usize];
+            if in_strip(e, x) && !meets_arc(e, origin, dir, reach) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// The edge's direction and length.
+fn axis(e: &WorldEdge) -> (DVec3, f64) {
+    let d = e.p1 - e.p0;
+    let len = d.length();
+    (d / len.max(1e-300), len)
+}
+
+/// Whether face point `x` lies in the strip along edge `e` that its
+/// fillet cuts away: within r tan(θ/2) of the sharp edge, beside it.
+fn in_strip(e: &WorldEdge, x: DVec3) -> bool {
+    let (t_dir, len) = axis(e);
+    let off = x - e.p0;
+    let along = off.dot(t_dir);
+    if along < 0.0 || along > len {
+        return false;
+    }
+    let half = 0.5 * (e.phi[1] - e.phi[0]);
+    let width = e.radius * half.tan();
+    (off - along * t_dir).length() < width * (1.0 + SLACK) + SLACK * e.radius
+}
+
+/// Whether the segment from `origin` along unit `dir` up to `reach` meets
+/// the convex fillet of `e`: the cylinder of radius r about its axis
+/// P − b r / cos(θ/2), at a normal within its sweep and along the edge.
+fn meets_arc(e: &WorldEdge, origin: DVec3, dir: DVec3, reach: f64) -> bool {
+    let (t_dir, len) = axis(e);
+    let (phi0, phi1) = (e.phi[0], e.phi[1]);
+    let half = 0.5 * (phi1 - phi0);
+    let normal = |phi: f64| phi.cos() * e.u + phi.sin() * e.w;
+    let centre = e.p0 - normal(phi0 + half) * (e.radius / half.cos().max(1e-6));
+    let across = |v: DVec3| v - v.dot(t_dir) * t_dir;
+    let (a, b) = (across(dir), across(origin - centre));
+    // |b + s a|² = r².
+    let (qa, qb, qc) = (a.dot(a), 2.0 * a.dot(b), b.dot(b) - e.radius * e.radius);
+    if qa <= 1e-300 {
+        return false;
+    }
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc < 0.0 {
+        return false;
+    }
+    let root = disc.sqrt();
+    [(-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa)]
+        .into_iter()
+        .filter(|&s| s > 0.0 && s < reach)
+        .any(|s| {
+            let y = origin + dir * s;
+            let along = (y - e.p0).dot(t_dir);
+            let n = across(y - centre) / e.radius;
+            let phi = n.dot(e.w).atan2(n.dot(e.u));
+            let slack = SLACK;
+            (-slack * len..=len * (1.0 + slack)).contains(&along)
+                && phi >= phi0 - slack
+                && phi <= phi1 + slack
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 90° fillet of radius 0.1 along the x axis between the top face
+    /// (+y) and the front face (+z) of a block: a ray that crosses the
+    /// top face's strip and leaves through the front face's strip misses
+    /// the fillet; a ray aimed at the fillet meets it; hits outside the
+    /// strips are left to the caller.
+    #[test]
+    fn strips_and_arc() {
+        let e = WorldEdge {
+            id: 1,
+            p0: DVec3::new(0.0, 0.0, 0.0),
+            p1: DVec3::new(1.0, 0.0, 0.0),
+            u: DVec3::Y,
+            w: DVec3::Z,
+            phi: [0.0, std::f64::consts::FRAC_PI_2],
+            radius: 0.1,
+            concave: false,
+            faces: [0, 1],
+            material: 0,
+            shading: [[DVec3::Y, DVec3::Z]; 2],
+        };
+        // Top face y = 0 (z < 0), strip z in (−0.1, 0]; front face z = 0.
+        assert!(in_strip(&e, DVec3::new(0.5, 0.0, -0.05)));
+        assert!(!in_strip(&e, DVec3::new(0.5, 0.0, -0.15)));
+        assert!(!in_strip(&e, DVec3::new(1.5, 0.0, -0.05)));
+        // Grazing the corner: enters the top face's strip at z = −0.01
+        // and leaves through the front face at y = −0.01, its line
+        // 0.19/√2 ≈ 0.134 from the fillet's axis ((y, z) = (−0.1, −0.1)),
+        // outside its radius.
+        let o = DVec3::new(0.5, 0.5, -0.01 - 0.5);
+        let d = DVec3::new(0.0, -1.0, 1.0).normalize();
+        assert!(
+            !meets_arc(&e, o, d, 10.0),
+            "a grazing ray passes the fillet"
+        );
+        // Aimed at the arc's middle from above and in front.
+        let target = DVec3::new(0.5, -0.1, -0.1) + 0.1 * DVec3::new(0.0, 1.0, 1.0).normalize();
+        let d = DVec3::new(0.0, -1.0, -1.0).normalize();
+        let o = target - d * 1.0;
+        assert!(meets_arc(&e, o, d, 10.0), "a ray at the arc meets it");
+        assert!(!meets_arc(&e, o, d, 0.5), "but not before it reaches it");
+    }
+}
