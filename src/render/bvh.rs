@@ -154,43 +154,13 @@ impl Bvh {
         ignore: &[u32],
         counts: &dyn Fn(u32, f64) -> bool,
     ) -> bool {
-        let o = origin.as_vec3();
-        let d = dir.as_vec3();
-        let inv = (Vec3::ONE / d).clamp(Vec3::splat(-MAX_INVERSE), Vec3::splat(MAX_INVERSE));
+        let (o, d) = (origin.as_vec3(), dir.as_vec3());
         let t_max = t_max.min(f32::MAX as f64) as f32;
-        if self.nodes.is_empty() {
-            return false;
-        }
-        let mut stack = TraversalStack::with_root();
-        while let Some(index) = stack.pop() {
-            let node = &self.nodes[index as usize];
-            let enters = enters4(node, o, inv, t_max);
-            for lane in 0..4 {
-                if !enters[lane] {
-                    continue;
-                }
-                let (child, count) = (node.child[lane], node.count[lane]);
-                if child == NO_CHILD {
-                    continue;
-                }
-                if count == 0 {
-                    stack.push(child);
-                    continue;
-                }
-                for k in child..child + count {
-                    let tri = self.order[k as usize];
-                    if ignore.contains(&tri) {
-                        continue;
-                    }
-                    if let Some(t) = hit_at(&self.corners[k as usize], o, d, t_max) {
-                        if counts(tri, t as f64) {
-                            return true;
-                        }
-                    }
-                }
-            }
-        }
-        false
+        self.any_leaf_triangle(o, d, t_max, |k| {
+            let tri = self.order[k];
+            !ignore.contains(&tri)
+                && hit_at(&self.corners[k], o, d, t_max).is_some_and(|t| counts(tri, t as f64))
+        })
     }
 
     /// [`Bvh::occluded`], trying first the triangle that blocked the last
@@ -208,10 +178,6 @@ impl Bvh {
     ) -> bool {
         let o = origin.as_vec3();
         let d = dir.as_vec3();
-        // Clamped to finite values, so that the slab tests never meet
-        // 0 × ∞ (a ray along a slab's plane from on it): NaN-free, they
-        // can take the plain one-instruction min and max.
-        let inv = (Vec3::ONE / d).clamp(Vec3::splat(-MAX_INVERSE), Vec3::splat(MAX_INVERSE));
         let t_max = t_max.min(f32::MAX as f64) as f32;
         let k = last.0 as usize;
         if k < self.corners.len()
@@ -220,16 +186,38 @@ impl Bvh {
         {
             return true;
         }
+        self.any_leaf_triangle(o, d, t_max, |k| {
+            if ignore.contains(&self.order[k]) || !hit(&self.corners[k], o, d, t_max) {
+                return false;
+            }
+            *last = Occluder(k as u32);
+            true
+        })
+    }
+
+    /// Whether `take(k)` accepts some triangle (k its index in `order` and
+    /// `corners`) in a leaf whose box the ray from `o` along `d` enters
+    /// before `t_max`: the any-hit traversal, stopping at the first.
+    #[inline(always)]
+    fn any_leaf_triangle(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_max: f32,
+        mut take: impl FnMut(usize) -> bool,
+    ) -> bool {
+        // Clamped to finite values, so that the slab tests never meet
+        // 0 × ∞ (a ray along a slab's plane from on it): NaN-free, they
+        // can take the plain one-instruction min and max.
+        let inv = (Vec3::ONE / d).clamp(Vec3::splat(-MAX_INVERSE), Vec3::splat(MAX_INVERSE));
         if self.nodes.is_empty() {
             return false;
         }
         let mut stack = TraversalStack::with_root();
         while let Some(index) = stack.pop() {
             let node = &self.nodes[index as usize];
-            // Slab tests of the four children at once, written out here
-            // rather than by `enters4`: the face pass's shadow rays take
-            // 9% more instructions through the call (callgrind, the demo
-            // gear's face pass, 2.09e9 against 2.28e9).
+            // Slab tests of the four children at once (lanes a compiler
+            // can vectorise).
             let mut enters = [false; 4];
             for (lane, enter) in enters.iter_mut().enumerate() {
                 let (tx0, tx1) = (
@@ -262,11 +250,7 @@ impl Bvh {
                     continue;
                 }
                 for k in child..child + count {
-                    if ignore.contains(&self.order[k as usize]) {
-                        continue;
-                    }
-                    if hit(&self.corners[k as usize], o, d, t_max) {
-                        *last = Occluder(k);
+                    if take(k as usize) {
                         return true;
                     }
                 }
@@ -635,31 +619,6 @@ fn sah_split(ids: &[u32], input: &BuildInput, axis: usize, lo: f32, extent: f32)
         }),
         _ => None,
     }
-}
-
-/// Which of `node`'s four children's boxes the ray enters before `t_max`:
-/// slab tests of the four at once (lanes a compiler can vectorise).
-fn enters4(node: &Node4, o: Vec3, inv: Vec3, t_max: f32) -> [bool; 4] {
-    let mut enters = [false; 4];
-    for (lane, enter) in enters.iter_mut().enumerate() {
-        let (tx0, tx1) = (
-            (node.lo[0][lane] - o.x) * inv.x,
-            (node.hi[0][lane] - o.x) * inv.x,
-        );
-        let (ty0, ty1) = (
-            (node.lo[1][lane] - o.y) * inv.y,
-            (node.hi[1][lane] - o.y) * inv.y,
-        );
-        let (tz0, tz1) = (
-            (node.lo[2][lane] - o.z) * inv.z,
-            (node.hi[2][lane] - o.z) * inv.z,
-        );
-        let (lo, hi) = (min(tx0, tx1), max(tx0, tx1));
-        let near = max(max(max(lo, min(ty0, ty1)), min(tz0, tz1)), 0.0);
-        let far = min(min(min(hi, max(ty0, ty1)), max(tz0, tz1)), t_max);
-        *enter = near <= far * (1.0 + 4.0 * f32::EPSILON);
-    }
-    enters
 }
 
 /// [`hit`], with the hit's distance.
