@@ -656,18 +656,29 @@ fn annotated_prism(
     let distance = (hi - lo).length() as f64 / 2.0 / (spec.yfov as f64 / 2.0).sin() * 1.05;
     let pixel = 2.0 * distance * (spec.yfov as f64 / 2.0).tan() / height as f64;
     spec.node_extras = Some(serde_json::json!({ "edgeflux_radius": r_px * pixel }));
-    let raw = dir.join("prism.glb");
-    edgeflux::parts::write_scene(&spec, &raw).unwrap();
-    let annotated = dir.join("prism.annotated.glb");
     let options = edgeflux::AnnotateOptions {
         angle_deg,
         ..Default::default()
     };
+    write_annotated(dir, "prism", &spec, &options)
+}
+
+/// `spec` written into `dir` as NAME.glb and annotated with `options` into
+/// NAME.annotated.glb, whose path is returned.
+fn write_annotated(
+    dir: &std::path::Path,
+    name: &str,
+    spec: &edgeflux::parts::SceneSpec,
+    options: &edgeflux::AnnotateOptions,
+) -> PathBuf {
+    let raw = dir.join(format!("{name}.glb"));
+    edgeflux::parts::write_scene(spec, &raw).unwrap();
+    let annotated = dir.join(format!("{name}.annotated.glb"));
     edgeflux::annotate_file(
         &raw,
         &annotated,
         &ReadOptions::default(),
-        &options,
+        options,
         &Default::default(),
     )
     .unwrap();
@@ -991,7 +1002,7 @@ fn corners_are_rolling_ball_patches() {
 #[test]
 fn every_three_fillet_corner_kind_gets_its_patch() {
     use edgeflux::edge_pass::{corner::find_corners, splat};
-    use edgeflux::parts::{plate_with_boss_and_pocket, write_scene, SceneSpec};
+    use edgeflux::parts::{plate_with_boss_and_pocket, SceneSpec};
     use edgeflux::render::scene::build;
     use glam::{Vec2, Vec3};
     let dir = tempfile::tempdir().unwrap();
@@ -1005,20 +1016,11 @@ fn every_three_fillet_corner_kind_gets_its_patch() {
     );
     let mut spec = SceneSpec::new("boss_and_pocket", part);
     spec.view_direction = Vec3::new(0.3, 1.0, 0.6);
-    let (raw, annotated) = (dir.path().join("p.glb"), dir.path().join("p.annotated.glb"));
-    write_scene(&spec, &raw).unwrap();
     let options = edgeflux::AnnotateOptions {
         radius: edgeflux::RadiusSpec::Absolute(0.01),
         ..Default::default()
     };
-    edgeflux::annotate_file(
-        &raw,
-        &annotated,
-        &ReadOptions::default(),
-        &options,
-        &Default::default(),
-    )
-    .unwrap();
+    let annotated = write_annotated(dir.path(), "boss_and_pocket", &spec, &options);
     let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
     let stored = edgeflux::stored::read_stored(&loaded.document)
         .unwrap()
