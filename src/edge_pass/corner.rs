@@ -477,7 +477,6 @@ pub(super) fn draw_corner(
     let material = &prepared[corner.material as usize];
     // The patch's own faces, and the last triangle judged against them.
     let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
-    let eps = 1e-6 * scene.extent;
     let screen = |x: DVec3| cam.project(x).map(|p| [p.0, p.1]);
     let seen = |at: (f64, f64, f64)| {
         visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged)
@@ -502,55 +501,36 @@ pub(super) fn draw_corner(
         // Lights, each tested for shadow once, from the patch point whose
         // normal is its half vector, or else the nearest of the triangle's
         // corners, edge midpoints and centre.
-        let view_c = cam.view_direction(centre);
-        let lit: Vec<_> = scene
-            .lights
-            .iter()
-            .filter(|light| {
-                let Some(inc) = light.incident(centre) else {
-                    return false;
-                };
-                let Some(h) = (inc.to_light + view_c).try_normalize() else {
-                    return false;
-                };
-                let best = if inside(h) {
-                    h
-                } else {
-                    [
-                        n1,
-                        n2,
-                        n3,
-                        (n1 + n2).normalize(),
-                        (n2 + n3).normalize(),
-                        (n3 + n1).normalize(),
-                        (n1 + n2 + n3).normalize(),
-                    ]
-                    .into_iter()
-                    .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
-                    .unwrap_or(n1)
-                };
-                // A convex patch lies inside the sharp corner: start where
-                // the ray leaves it, through the first of the faces' planes
-                // it crosses (the corner being convex, it meets none of them
-                // again). A concave one lies in front of all three.
-                let x = centre + best * sr;
-                let l = inc.to_light;
-                let exit = corner
-                    .normals
-                    .iter()
-                    .filter(|n| !corner.concave && n.dot(l) > 0.0)
-                    .map(|n| -(x - corner.vertex).dot(*n) / n.dot(l))
-                    .fold(f64::INFINITY, f64::min);
-                let exit = if exit.is_finite() { exit.max(0.0) } else { 0.0 };
-                let origin = x + l * (exit + eps);
-                let reach = if inc.distance.is_finite() {
-                    inc.distance - exit - 2.0 * eps
-                } else {
-                    f64::INFINITY
-                };
-                !occluders.occluded(origin, l, reach, &corner.tris)
-            })
-            .collect();
+        let lit = lights_reaching(scene, occluders, corner, centre, |h, l| {
+            let best = if inside(h) {
+                h
+            } else {
+                [
+                    n1,
+                    n2,
+                    n3,
+                    (n1 + n2).normalize(),
+                    (n2 + n3).normalize(),
+                    (n3 + n1).normalize(),
+                    (n1 + n2 + n3).normalize(),
+                ]
+                .into_iter()
+                .max_by(|a, b| a.dot(h).total_cmp(&b.dot(h)))
+                .unwrap_or(n1)
+            };
+            // A convex patch lies inside the sharp corner: start where the
+            // ray leaves it, through the first of the faces' planes it
+            // crosses (the corner being convex, it meets none of them
+            // again). A concave one lies in front of all three.
+            let x = centre + best * sr;
+            let exit = corner
+                .normals
+                .iter()
+                .filter(|n| !corner.concave && n.dot(l) > 0.0)
+                .map(|n| -(x - corner.vertex).dot(*n) / n.dot(l))
+                .fold(f64::INFINITY, f64::min);
+            (x, if exit.is_finite() { exit.max(0.0) } else { 0.0 })
+        });
 
         // What the patch sends per unit solid angle of normals, at normal n.
         let integrand = |n: DVec3| -> Sums {
@@ -693,48 +673,63 @@ fn saddle_lights<'a>(
     corner: &Corner,
     saddle: &Saddle,
 ) -> Vec<&'a Light> {
-    let cam = &scene.camera;
-    let eps = 1e-6 * scene.extent;
     let mid = saddle.point(0.5 * saddle.sweep, std::f64::consts::FRAC_PI_4);
-    let view = cam.view_direction(mid);
     let [up, n1, n2] = corner.normals;
+    lights_reaching(scene, occluders, corner, mid, |h, l| {
+        let t = h.dot(up).clamp(0.0, 1.0).asin();
+        let psi = h
+            .dot(saddle.across)
+            .atan2(h.dot(saddle.start))
+            .clamp(0.0, saddle.sweep);
+        let x = saddle.point(psi, t);
+        let off = |n: DVec3| (x - corner.vertex).dot(n);
+        let leave = |n: DVec3| {
+            if off(n) >= 0.0 {
+                0.0
+            } else if n.dot(l) > 0.0 {
+                -off(n) / n.dot(l)
+            } else {
+                f64::INFINITY
+            }
+        };
+        // The sharp solid about the vertex: below F and behind S1 or S2
+        // (the ball inside), or behind both (outside: F is where the
+        // solid's other part begins, and the patch lies above it).
+        let exit = if saddle.sign < 0.0 {
+            leave(up).min(leave(n1).max(leave(n2)))
+        } else {
+            leave(n1).min(leave(n2))
+        };
+        (x, if exit.is_finite() { exit } else { 0.0 })
+    })
+}
+
+/// The lights that reach a corner patch, seen from its point `at`: each
+/// tested with one shadow ray, from the patch point `aim(h, l)` picks for
+/// the light's half vector h and direction l, starting `exit` along l
+/// from it (where the ray leaves the sharp solid).
+fn lights_reaching<'a>(
+    scene: &'a Scene,
+    occluders: &CutAway,
+    corner: &Corner,
+    at: DVec3,
+    aim: impl Fn(DVec3, DVec3) -> (DVec3, f64),
+) -> Vec<&'a Light> {
+    let eps = 1e-6 * scene.extent;
+    let view = scene.camera.view_direction(at);
     scene
         .lights
         .iter()
         .filter(|light| {
-            let Some(inc) = light.incident(mid) else {
+            let Some(inc) = light.incident(at) else {
                 return false;
             };
             let Some(h) = (inc.to_light + view).try_normalize() else {
                 return false;
             };
-            let t = h.dot(up).clamp(0.0, 1.0).asin();
-            let psi = h
-                .dot(saddle.across)
-                .atan2(h.dot(saddle.start))
-                .clamp(0.0, saddle.sweep);
-            let x = saddle.point(psi, t);
             let l = inc.to_light;
-            let off = |n: DVec3| (x - corner.vertex).dot(n);
-            let leave = |n: DVec3| {
-                if off(n) >= 0.0 {
-                    0.0
-                } else if n.dot(l) > 0.0 {
-                    -off(n) / n.dot(l)
-                } else {
-                    f64::INFINITY
-                }
-            };
-            // The sharp solid about the vertex: below F and behind S1 or S2
-            // (the ball inside), or behind both (outside: F is where the
-            // solid's other part begins, and the patch lies above it).
-            let exit = if saddle.sign < 0.0 {
-                leave(up).min(leave(n1).max(leave(n2)))
-            } else {
-                leave(n1).min(leave(n2))
-            };
-            let exit = if exit.is_finite() { exit } else { 0.0 };
-            let origin = x + saddle.normal(psi, t) * eps + l * exit;
+            let (x, exit) = aim(h, l);
+            let origin = x + l * (exit + eps);
             let reach = if inc.distance.is_finite() {
                 inc.distance - exit - 2.0 * eps
             } else {
