@@ -557,13 +557,7 @@ pub(super) fn draw_corner(
             };
             out.begin_step();
             spread_triangle([a, b, c], [at.0, at.1], cam, |pixel, frac| {
-                out.add(
-                    pixel,
-                    [s[0] * frac, s[1] * frac, s[2] * frac],
-                    [s[3] * frac, s[4] * frac, s[5] * frac],
-                    s[6] * frac,
-                    0.0,
-                );
+                add_share(&mut out, pixel, s, frac)
             });
         }
     }
@@ -893,17 +887,21 @@ fn draw_saddle(
         for (tri, a) in halves.into_iter().zip(areas) {
             let part = if whole > 0.0 { a / whole } else { 0.5 };
             spread_triangle(tri, [centre.0, centre.1], cam, |pixel, frac| {
-                let f = part * frac;
-                out.add(
-                    pixel,
-                    [s[0] * f, s[1] * f, s[2] * f],
-                    [s[3] * f, s[4] * f, s[5] * f],
-                    s[6] * f,
-                    0.0,
-                );
+                add_share(out, pixel, &s, part * frac)
             });
         }
     }
+}
+
+/// Add the share `f` of a patch piece's sums `s` to `pixel`.
+fn add_share(out: &mut EdgeSplats, pixel: u32, s: &Sums, f: f64) {
+    out.add(
+        pixel,
+        [s[0] * f, s[1] * f, s[2] * f],
+        [s[3] * f, s[4] * f, s[5] * f],
+        s[6] * f,
+        0.0,
+    );
 }
 
 /// |signed area| of a screen triangle.
