@@ -934,19 +934,13 @@ fn radius_and_angle_sweep_against_brute_force() {
 #[test]
 fn corners_are_rolling_ball_patches() {
     use edgeflux::edge_pass::{corner::find_corners, splat};
-    use edgeflux::render::scene::build;
     for (name, count, right_angled) in [
         ("cube_four_lights", 8, true),
         // Twelve vertices but the two at the ends of its concave edge.
         ("l_bracket_sun", 12, true),
         ("hex_prism", 12, false),
     ] {
-        let file = fixture(&format!("comparison/{name}.glb"));
-        let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
-        let stored = edgeflux::stored::read_stored(&loaded.document)
-            .unwrap()
-            .expect("an annotated file");
-        let scene = build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap();
+        let scene = small_scene(&fixture(&format!("comparison/{name}.glb")));
         let ends = splat::ends_by_vertex(&scene.edges, scene.extent);
         let corners = find_corners(&scene.edges, &ends);
         let trims = splat::trims(&scene.edges, scene.extent);
@@ -990,6 +984,16 @@ fn corners_are_rolling_ball_patches() {
     }
 }
 
+/// The scene of an annotated file, at 64 × 48 from its first camera: what
+/// the corner tests read (its edges and corners, not its pixels).
+fn small_scene(file: &std::path::Path) -> edgeflux::render::scene::Scene {
+    let loaded = edgeflux::load(file, &ReadOptions::default()).unwrap();
+    let stored = edgeflux::stored::read_stored(&loaded.document)
+        .unwrap()
+        .expect("an annotated file");
+    edgeflux::render::scene::build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap()
+}
+
 /// Every kind of corner where three 90° fillets meet, on a plate with a
 /// boss and a pocket (`parts::plate_with_boss_and_pocket`): the plate's
 /// and the boss's outer corners (three convex fillets) and the pocket's
@@ -1002,30 +1006,14 @@ fn corners_are_rolling_ball_patches() {
 #[test]
 fn every_three_fillet_corner_kind_gets_its_patch() {
     use edgeflux::edge_pass::{corner::find_corners, splat};
-    use edgeflux::parts::{plate_with_boss_and_pocket, SceneSpec};
-    use edgeflux::render::scene::build;
-    use glam::{Vec2, Vec3};
     let dir = tempfile::tempdir().unwrap();
-    let part = plate_with_boss_and_pocket(
-        Vec2::new(1.0, 0.6),
-        0.12,
-        0.2,
-        0.08,
-        Vec2::new(0.3, 0.3),
-        Vec2::new(0.7, 0.3),
-    );
-    let mut spec = SceneSpec::new("boss_and_pocket", part);
-    spec.view_direction = Vec3::new(0.3, 1.0, 0.6);
+    let spec = edgeflux::parts::boss_and_pocket_scene();
     let options = edgeflux::AnnotateOptions {
         radius: edgeflux::RadiusSpec::Absolute(0.01),
         ..Default::default()
     };
     let annotated = write_annotated(dir.path(), "boss_and_pocket", &spec, &options);
-    let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
-    let stored = edgeflux::stored::read_stored(&loaded.document)
-        .unwrap()
-        .expect("an annotated file");
-    let scene = build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap();
+    let scene = small_scene(&annotated);
     let ends = splat::ends_by_vertex(&scene.edges, scene.extent);
     let corners = find_corners(&scene.edges, &ends);
     let tol = 1e-6;

@@ -66,6 +66,25 @@ pub fn fixture_scenes() -> Vec<(&'static str, SceneSpec)> {
     ]
 }
 
+/// The plate with a boss and a pocket ([`plate_with_boss_and_pocket`]:
+/// every kind of corner where three fillets meet), seen from above and in
+/// front, for checking corner patches and shadows (`examples/boss_and_pocket`
+/// and the render tests).
+pub fn boss_and_pocket_scene() -> SceneSpec {
+    let part = plate_with_boss_and_pocket(
+        Vec2::new(1.0, 0.6),
+        0.12,
+        0.2,
+        0.08,
+        Vec2::new(0.3, 0.3),
+        Vec2::new(0.7, 0.3),
+    );
+    let mut spec = SceneSpec::new("boss_and_pocket", part);
+    spec.view_direction = Vec3::new(0.3, -0.6, 1.0);
+    spec.base_color = [0.9, 0.64, 0.35, 1.0];
+    spec
+}
+
 /// The bundled default scene of `edgeflux demo`: the spur gear.
 pub fn demo_scene() -> SceneSpec {
     fixture_scenes()
