@@ -17,6 +17,8 @@
 //! is the unbevelled render. Concave fillets (coves), which add material
 //! in front of their faces, are not tested.
 
+use std::f64::consts::TAU;
+
 use glam::DVec3;
 
 use crate::render::bvh::Bvh;
@@ -85,19 +87,24 @@ impl<'a> CutAway<'a> {
             })
     }
 
+    /// The convex fillets whose strips lie on triangle `tri`, if any.
+    fn strips_on(&self, tri: u32) -> Option<&[u32]> {
+        let (&lo, &hi) = self
+            .starts
+            .get(tri as usize)
+            .zip(self.starts.get(tri as usize + 1))?;
+        (hi > lo).then(|| &self.by_triangle[lo as usize..hi as usize])
+    }
+
     /// Whether a hit on triangle `tri` at distance `t` blocks the ray:
     /// not in the strip of any of its convex fillets, or there the ray
     /// meets that fillet's arc.
     fn counts(&self, tri: u32, origin: DVec3, dir: DVec3, t: f64, reach: f64) -> bool {
-        let Some(range) = self
-            .starts
-            .get(tri as usize)
-            .zip(self.starts.get(tri as usize + 1))
-        else {
+        let Some(strips) = self.strips_on(tri) else {
             return true;
         };
         let x = origin + dir * t;
-        for &i in &self.by_triangle[*range.0 as usize..*range.1 as usize] {
+        for &i in strips {
             let e = &self.edges[i as usize];
             if in_strip(e, x) && !meets_arc(e, origin, dir, reach) {
                 return false;
@@ -156,7 +163,10 @@ fn meets_arc(e: &WorldEdge, origin: DVec3, dir: DVec3, reach: f64) -> bool {
             let y = origin + dir * s;
             let along = (y - e.p0).dot(t_dir);
             let n = across(y - centre) / e.radius;
+            // The normal's angle, by whole turns next to the sweep's
+            // middle (a sweep may run past ±π).
             let phi = n.dot(e.w).atan2(n.dot(e.u));
+            let phi = phi + TAU * ((phi0 + half - phi) / TAU).round();
             let slack = SLACK;
             (-slack * len..=len * (1.0 + slack)).contains(&along)
                 && phi >= phi0 - slack

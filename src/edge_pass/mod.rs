@@ -3,7 +3,8 @@
 //! closed form in `blinn` and the reference lobe integral in `integral`),
 //! with the BSDF's cosines at each fillet point (`cosines`), drawn per
 //! slice and pixel (`splat`), the rolling-ball corner patches
-//! (`corner`), shadows of the bevelled solid (`cutaway`), and the
+//! (`corner`), shadows of the bevelled solid (`cutaway`) and where they
+//! cross a fillet (`lit`), and the
 //! brute-force surface integral the tests hold them to (`brute`).
 
 pub mod band;
@@ -13,6 +14,7 @@ pub mod corner;
 pub mod cosines;
 pub mod cutaway;
 pub mod integral;
+pub mod lit;
 pub mod response;
 pub mod splat;
 pub mod trig;

@@ -219,6 +219,9 @@ const BONNET: [(f64, f64); MAX_NODES + 1] = {
     c
 };
 
+/// A `lit` range that clips nothing: the light reaches the whole sweep.
+pub const EVERYWHERE: [f64; 2] = [f64::NEG_INFINITY, f64::INFINITY];
+
 /// Angle and length of X's part across the edge: X·N(φ) = len·cos(φ − angle).
 fn across(u: DVec3, w: DVec3, x: DVec3) -> (f64, f64) {
     let (a, b) = (x.dot(u), x.dot(w));
@@ -267,6 +270,7 @@ pub fn slice_responses(
         v,
         material,
         None,
+        EVERYWHERE,
         &|_, (sin, cos), _| Cosines::of(cos * u + sin * w, l, v, h),
         &mut Vec::new(),
         &mut out,
@@ -284,8 +288,9 @@ pub fn slice_responses(
 /// per radian of φ, and near grazing Q changes by about 12× a direction's
 /// change, so a fillet some pixels wide needs them point by point). `l`
 /// and `v`, the directions at the sweep's middle, place the quadrature's
-/// cuts and the visible range. The cos^k lobe's closed form takes `l` and
-/// `v` for the whole sweep. The responses go into `out` (one per slice),
+/// cuts and the visible range; `lit`, the part of the sweep that the
+/// light reaches past its occluders (`super::lit`), clips that range.
+/// The cos^k lobe's closed form takes `l` and `v` for the whole sweep. The responses go into `out` (one per slice),
 /// with `cuts` the quadrature's breakpoints' buffer: both are cleared
 /// first, and reused from call to call they spare the allocations.
 #[allow(clippy::too_many_arguments)]
@@ -297,6 +302,7 @@ pub fn slice_responses_along(
     v: DVec3,
     material: &Prepared,
     geometric: Option<(f64, f64)>,
+    lit: [f64; 2],
     cosines: &impl SweepCosines,
     cuts: &mut Vec<f64>,
     out: &mut Vec<SliceResponse>,
@@ -315,6 +321,10 @@ pub fn slice_responses_along(
     let Some((a, b)) = visible_range(&sweep, l, v) else {
         return;
     };
+    let (a, b) = (a.max(lit[0]), b.min(lit[1]));
+    if b <= a {
+        return;
+    }
     let h = (l + v).normalize();
     let (phi_h, len_h) = across(u, w, h);
     let peak = unwrap_near(phi_h, 0.5 * (a + b));
@@ -702,6 +712,7 @@ mod tests {
                         v,
                         &pm,
                         None,
+                        EVERYWHERE,
                         &counted,
                         &mut Vec::new(),
                         &mut responses,

@@ -649,8 +649,9 @@ pub(super) struct DrawScratch<'a> {
     band: BandScratch,
     cuts: Vec<f64>,
     responses: Vec<super::response::SliceResponse>,
-    /// The lights that reach the fillet at a node.
-    lit: Vec<&'a Light>,
+    /// The lights that reach the fillet at a node, each with a range of
+    /// the normal angle that it reaches.
+    lit: Vec<(&'a Light, [f64; 2])>,
 }
 
 /// Draw one edge: its splats, in a deterministic order. Its fillet is cut
@@ -850,8 +851,9 @@ fn draw_edge<'a>(
     // The fillet's light at parameter t, for the slices marked in `need`:
     // per slice, specular and diffuse flux per pixel of line length
     // (without the factor r), and where in the slice the specular flux
-    // sits. Lights are tested for shadow once per call, from the lit
-    // fillet point nearest the lobe's peak. Each slice takes the light's
+    // sits. Lights are tested for shadow once per call, across the
+    // section at its ends and the lobe's peak, and between them where a
+    // shadow boundary crosses it (`super::lit`). Each slice takes the light's
     // irradiance at its own point, and the integrand the light and view
     // directions at each of its own points (near a rim light L ≈ −V the
     // half vector turns fast across the fillet, so directions shared by
@@ -879,34 +881,42 @@ fn draw_edge<'a>(
             let c = 0.5 * (a + b);
             let phi_h =
                 phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
-            let phi_s = phi_h.clamp(a, b);
             // A convex fillet lies inside the sharp solid, in the wedge
             // that the bevel cuts away between face A's and face B's
             // planes: the ray leaves that wedge through one of them, and
             // what it meets before (the faces' own neighbours, the next
             // facet of a tessellated rim) is no longer there. It starts
             // where it leaves.
-            let fillet_point = point(phi_s, t);
-            let l = inc.to_light;
-            let inside = if e.concave {
-                0.0
-            } else {
-                [e.u, face_b]
-                    .iter()
-                    .filter(|n| n.dot(l) > 0.0)
-                    .map(|n| ((e.p0 - fillet_point).dot(*n) / n.dot(l)).max(0.0))
-                    .fold(f64::INFINITY, f64::min)
+            let reaches = |phi: f64| {
+                // The light's direction from the point itself: an occluder
+                // some distance away turns a direction error into a
+                // shadow boundary misplaced by that distance times it.
+                let fillet_point = point(phi, t);
+                let Some(inc) = light.incident(fillet_point) else {
+                    return false;
+                };
+                let l = inc.to_light;
+                let inside = if e.concave {
+                    0.0
+                } else {
+                    [e.u, face_b]
+                        .iter()
+                        .filter(|n| n.dot(l) > 0.0)
+                        .map(|n| ((e.p0 - fillet_point).dot(*n) / n.dot(l)).max(0.0))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let inside = if inside.is_finite() { inside } else { 0.0 };
+                let origin = fillet_point + normal(phi) * eps + l * inside;
+                let reach = if inc.distance.is_finite() {
+                    inc.distance - inside - 2.0 * eps
+                } else {
+                    f64::INFINITY
+                };
+                reach <= 0.0 || !occluders.occluded(origin, l, reach, &e.faces)
             };
-            let inside = if inside.is_finite() { inside } else { 0.0 };
-            let origin = fillet_point + normal(phi_s) * eps + l * inside;
-            let reach = if inc.distance.is_finite() {
-                inc.distance - inside - 2.0 * eps
-            } else {
-                f64::INFINITY
-            };
-            if reach <= 0.0 || !occluders.occluded(origin, l, reach, &e.faces) {
-                lit.push(light);
-            }
+            // A shadow boundary may cross the section (`super::lit`).
+            let ranges = super::lit::lit_ranges(a, b, phi_h, reaches);
+            lit.extend(ranges.ranges().iter().map(|&range| (light, range)));
         }
         if lit.is_empty() {
             return;
@@ -955,7 +965,16 @@ fn draw_edge<'a>(
             material.model(),
             crate::shade::principled::Model::Blinn { .. }
         );
-        for light in lit.iter() {
+        // The lit ranges on the shading sweep (`to_geometric` inverted).
+        let to_shading = |psi: f64| {
+            if theta_s > 1e-9 {
+                (psi - phi0) / (phi1 - phi0) * theta_s
+            } else {
+                psi
+            }
+        };
+        for &(light, range) in lit.iter() {
+            let range = range.map(to_shading);
             // The cos^k lobe's closed form holds the directions fixed: one
             // slice at a time, at the slice's centre. The Principled
             // integrand takes them at every quadrature node.
@@ -1001,6 +1020,7 @@ fn draw_edge<'a>(
                     vg,
                     material,
                     geometric,
+                    range,
                     &fillet,
                     cuts,
                     responses,
