@@ -480,6 +480,7 @@ pub(super) fn draw_corner(
     let screen = |x: DVec3| cam.project(x).map(|p| [p.0, p.1]);
     let seen = |at: (f64, f64, f64)| {
         visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged)
+            || occluders.seen_past_cut(scene, faces, at, &corner.tris)
     };
     if let Some(saddle) = &corner.saddle {
         let lit = saddle_lights(scene, occluders, corner, saddle);

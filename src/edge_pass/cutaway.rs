@@ -22,6 +22,7 @@ use std::f64::consts::TAU;
 use glam::DVec3;
 
 use crate::render::bvh::Bvh;
+use crate::render::face::FaceBuffers;
 use crate::render::scene::{Scene, WorldEdge};
 
 /// Slack on the strip's width and the arc's ends, relative to r: the hit
@@ -85,6 +86,54 @@ impl<'a> CutAway<'a> {
             .occluded_where(origin, dir, reach, ignore, &|tri, t| {
                 self.counts(tri, origin, dir, t, reach)
             })
+    }
+
+    /// Whether a blend point that the face pass's buffers hide is seen
+    /// past the sharp corner that a convex fillet cut away: at screen
+    /// position (sx, sy) and camera depth `depth`, with its own triangles
+    /// `own`. The buffers see the sharp solid, which is the truth for the
+    /// faces but not for what lies behind a filleted edge: a cove's foot
+    /// behind a pocket's filleted rim shows, to a camera looking down into
+    /// the pocket, further in than the sharp rim lets the buffers see. So
+    /// where the sample in front lies in the strip of one of its
+    /// triangle's convex fillets, a ray from the point to the eye decides,
+    /// through the bevelled solid ([`CutAway::occluded`]).
+    pub fn seen_past_cut(
+        &self,
+        scene: &Scene,
+        faces: &FaceBuffers,
+        (sx, sy, depth): (f64, f64, f64),
+        own: &[u32],
+    ) -> bool {
+        if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
+            return false;
+        }
+        let (tri, _) = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
+        let Some(strips) = self.strips_on(tri) else {
+            return false;
+        };
+        let cam = &scene.camera;
+        let (origin, dir) = cam.ray(sx, sy);
+        // Where the pixel's ray meets the sample's triangle's plane.
+        let [a, b, c] =
+            scene.triangles[tri as usize].map(|v| scene.positions[v as usize].as_dvec3());
+        let n = (b - a).cross(c - a);
+        let facing = n.dot(dir);
+        if facing.abs() <= 1e-300 {
+            return false;
+        }
+        let front = origin + dir * ((a - origin).dot(n) / facing);
+        if !strips
+            .iter()
+            .any(|&i| in_strip(&self.edges[i as usize], front))
+        {
+            return false;
+        }
+        // The point itself, `depth` in front of the camera on that ray.
+        let along = depth / (-dir.dot(cam.back)).max(1e-300);
+        let eps = 1e-6 * scene.extent;
+        let point = origin + dir * along;
+        !self.occluded(point - dir * eps, -dir, along - 2.0 * eps, own)
     }
 
     /// The convex fillets whose strips lie on triangle `tri`, if any.

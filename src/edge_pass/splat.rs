@@ -709,7 +709,7 @@ fn draw_edge<'a>(
             e.p0,
             (sx, sy, depth),
             &last_judged,
-        )
+        ) || occluders.seen_past_cut(scene, faces, (sx, sy, depth), &e.faces)
     };
     let mut out = EdgeSplats::new();
     let axis = e.p1 - e.p0;
