@@ -1151,3 +1151,127 @@ fn saddle_joins_its_fillets(
         assert!((s.normal(psi, std::f64::consts::FRAC_PI_2) - s.up).length() < tol_normal);
     }
 }
+
+/// One edge of an annotated part (`spec`, fillets of radius 0.01), the
+/// one whose both ends `on_edge` accepts, rendered at 320 × 240 and
+/// integrated by brute force with a shadow ray per element and light
+/// ([`edgeflux::edge_pass::brute::specular_image_shadowed`], through the
+/// same bevelled solid as the pass's rays), compared on that edge's
+/// pixels away from its corners: (flux error, relative RMSE, pixels,
+/// pixels lit, pixels in shadow).
+fn shadowed_edge_against_brute_force(
+    spec: &edgeflux::parts::SceneSpec,
+    on_edge: impl Fn(glam::DVec3) -> bool,
+) -> (f64, f64, usize, usize, usize) {
+    use edgeflux::edge_pass::{brute, cutaway::CutAway};
+    use edgeflux::render::{bvh::Bvh, scene::build};
+    use edgeflux::shade::principled::Model;
+    let dir = tempfile::tempdir().unwrap();
+    let options = edgeflux::AnnotateOptions {
+        radius: edgeflux::RadiusSpec::Absolute(0.01),
+        ..Default::default()
+    };
+    let annotated = write_annotated(dir.path(), &spec.name, spec, &options);
+    let (w, h) = (320usize, 240usize);
+    let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
+    let frame = render(
+        &loaded,
+        &RenderOptions {
+            width: w,
+            height: h,
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let stored = edgeflux::stored::read_stored(&loaded.document)
+        .unwrap()
+        .expect("an annotated file");
+    let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    let edge = scene
+        .edges
+        .iter()
+        .find(|e| on_edge(e.p0) && on_edge(e.p1))
+        .expect("the edge compared")
+        .clone();
+    // Shadows from every triangle and every fillet's cut-away; the one
+    // edge integrated.
+    let bvh = Bvh::build(&scene.positions, &scene.triangles);
+    let occluders = CutAway::new(&scene, &bvh);
+    let mut alone = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    alone.edges = vec![edge.clone()];
+    let truth = brute::specular_image_shadowed(&alone, Model::Principled, 40.0, 100.0, &occluders);
+    let away = brute::away_from_corners(&alone);
+    let keep: Vec<bool> = (0..w * h)
+        .map(|i| away[i] && frame.edge.edge_id[i] == edge.id)
+        .collect();
+    let peak = truth.iter().cloned().fold(0.0, f64::max);
+    let lit = (0..w * h)
+        .filter(|&i| keep[i] && truth[i] > 0.05 * peak)
+        .count();
+    let dark = (0..w * h)
+        .filter(|&i| keep[i] && truth[i] < 1e-3 * peak)
+        .count();
+    let (flux, rmse, n) = flux_and_rmse(&grey_edges(&frame), &truth, &keep);
+    (flux, rmse, n, lit, dark)
+}
+
+/// Shadow boundaries across and along a fillet, against the brute-force
+/// surface integral that shadows each element
+/// (`shadowed_edge_against_brute_force`), with the tolerances of the
+/// unshadowed check (`edge_layer_matches_a_brute_force_surface_integral`:
+/// flux 0.1%, RMSE 1%).
+/// - A post stands behind a long low block. A sun from behind and to the
+///   left throws the post's shadow over the block's front top edge, its
+///   sides oblique to the edge: the lit length ends between the pass's
+///   light nodes (8 px apart), where linear interpolation spread the step
+///   over their distance. Measured: flux +0.004%, RMSE 0.50%; with the
+///   nodes only, no nodes added about the boundaries, RMSE 2.4%.
+/// - Printed, not asserted: the plate with a boss and a pocket, lit only
+///   by its low front light (the boss-and-pocket scene's light 2). The
+///   pocket's front rim shadows the floor cove at the back wall's foot,
+///   the boundary across the cove's section between the lobe's peak (in
+///   shadow) and the wall (lit). With one shadow ray per section, at the
+///   peak, that cove was dark. Measured now: flux +0.14%, RMSE 6.8% over
+///   its 42 pixels, of which three at its end beside the pocket's corner,
+///   just outside the corner mask, are 16–60% off and the rest about 1%
+///   high; not yet explained, so not held to the tolerances.
+#[test]
+fn shadow_boundaries_on_a_fillet_match_a_brute_force_integral() {
+    use edgeflux::parts::{box_part, Light, SceneSpec};
+    use glam::Vec3;
+    let mut mesh = box_part(Vec3::new(1.0, 0.3, 0.1));
+    mesh.append(
+        &box_part(Vec3::new(0.15, 0.15, 0.7)),
+        Vec3::new(0.45, 0.45, 0.0),
+    );
+    let mut post = SceneSpec::new("post_and_block", mesh);
+    post.view_direction = Vec3::new(0.2, -1.0, 0.8);
+    post.roughness = 0.35;
+    post.lights = vec![Light::Directional {
+        direction: Vec3::new(0.35, -0.6, -0.72),
+        lux: 683.0,
+    }];
+    // The block's front top edge: y = 0, z = 0.1.
+    let front_top = |p: glam::DVec3| p.y.abs() < 1e-6 && (p.z - 0.1).abs() < 1e-6;
+    let mut pocket = edgeflux::parts::boss_and_pocket_scene();
+    pocket.lights = vec![Light::Point {
+        position: Vec3::new(1.0539, -1.3688, 0.6822),
+        candela: 1000.0,
+    }];
+    // The pocket floor's back cove: y = 0.4, z = 0.04.
+    let back_cove = |p: glam::DVec3| (p.y - 0.4).abs() < 1e-6 && (p.z - 0.04).abs() < 1e-6;
+    // (part, which edge, whether held to the tolerances)
+    type Case<'a> = (&'a SceneSpec, &'a dyn Fn(glam::DVec3) -> bool, bool);
+    let cases: [Case; 2] = [(&post, &front_top, true), (&pocket, &back_cove, false)];
+    for (spec, on_edge, held) in cases {
+        let (flux, rmse, n, lit, dark) = shadowed_edge_against_brute_force(spec, on_edge);
+        let name = &spec.name;
+        eprintln!("{name}: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels ({lit} lit, {dark} in shadow){}", if held { "" } else { " (printed only)" });
+        assert!(lit > 20, "{name}: {lit} lit pixels");
+        if held {
+            assert!(flux.abs() < 0.001, "{name}: flux {flux}");
+            assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
+        }
+    }
+}

@@ -3,13 +3,18 @@
 //! specular part) at its own position, and its radiance × projected area
 //! spread over the pixels its short stretch along the edge crosses (in
 //! proportion to length, so the result does not alias with the element
-//! size along the edge). No visibility or shadows, so it is the truth
-//! only for what a test frames: a convex part in full view.
+//! size along the edge). No visibility, so it is the truth only for what
+//! a test frames: fillets in full view. No shadows either, but in
+//! [`specular_image_shadowed`], where each element casts a shadow ray per
+//! light through the bevelled solid, as the edge pass's own rays go
+//! ([`CutAway::fillet_lit`]): the truth for the pass's integration of
+//! shadow boundaries across and along its fillets.
 //! [`specular_image`] does not trim the fillets at vertices, so it is the
 //! truth away from corners; [`specular_image_with_corners`] cuts them back
 //! as the edge pass does and adds the corner patches' spheres.
 
-use crate::render::scene::{Scene, WorldEdge};
+use super::cutaway::CutAway;
+use crate::render::scene::{Light, Scene, WorldEdge};
 use crate::shade::principled::Model;
 use glam::DVec3;
 
@@ -19,7 +24,27 @@ use glam::DVec3;
 pub fn specular_image(scene: &Scene, model: Model, along: f64, across: f64) -> Vec<f64> {
     let untrimmed = vec![[0.0; 2]; scene.edges.len()];
     let square = vec![[None; 2]; scene.edges.len()];
-    fillets_image(scene, model, along, across, &untrimmed, &square)
+    fillets_image(scene, model, (along, across), (&untrimmed, &square), None)
+}
+
+/// [`specular_image`] with every element shadowed from each light that
+/// the bevelled solid hides it from (`occluders`, the scene's).
+pub fn specular_image_shadowed(
+    scene: &Scene,
+    model: Model,
+    along: f64,
+    across: f64,
+    occluders: &CutAway,
+) -> Vec<f64> {
+    let untrimmed = vec![[0.0; 2]; scene.edges.len()];
+    let square = vec![[None; 2]; scene.edges.len()];
+    fillets_image(
+        scene,
+        model,
+        (along, across),
+        (&untrimmed, &square),
+        Some(occluders),
+    )
 }
 
 /// [`specular_image`] with the fillets cut back as the edge pass cuts them
@@ -40,7 +65,7 @@ pub fn specular_image_with_corners(
         mitres,
         corners,
     } = super::splat::trims_and_corners(&scene.edges, scene.extent);
-    let mut img = fillets_image(scene, model, along, across, &trims, &mitres);
+    let mut img = fillets_image(scene, model, (along, across), (&trims, &mitres), None);
     let cam = &scene.camera;
     let w = cam.width;
     for c in &corners {
@@ -57,7 +82,7 @@ pub fn specular_image_with_corners(
                     let (psi, t) = ((i as f64 + 0.5) * dpsi, (j as f64 + 0.5) * dt);
                     let (x, n) = (s.point(psi, t), s.normal(psi, t));
                     let Some(((sx, sy), nv, radiance)) =
-                        shade_element(scene, &material, model, x, n)
+                        shade_element(scene, &material, model, x, n, &|_| true)
                     else {
                         continue;
                     };
@@ -96,7 +121,7 @@ pub fn specular_image_with_corners(
                     let d_omega = cell * flat_normal.dot(p) / (len * len * len);
                     let x = c.centre + if c.concave { -c.radius } else { c.radius } * n;
                     let Some(((sx, sy), nv, radiance)) =
-                        shade_element(scene, &material, model, x, n)
+                        shade_element(scene, &material, model, x, n, &|_| true)
                     else {
                         continue;
                     };
@@ -113,13 +138,14 @@ pub fn specular_image_with_corners(
 /// `trims` (world units at P0 and P1) from its edge's ends, or where an end
 /// has a mitre plane (normal m at vertex V), running to it: elements with
 /// (X − V)·m > 0 are left out.
+/// With `shadows`, each element is lit only by the lights that reach it
+/// past the bevelled solid.
 fn fillets_image(
     scene: &Scene,
     model: Model,
-    along: f64,
-    across: f64,
-    trims: &[[f64; 2]],
-    mitres: &[[Option<super::splat::Mitre>; 2]],
+    (along, across): (f64, f64),
+    (trims, mitres): (&[[f64; 2]], &[[Option<super::splat::Mitre>; 2]]),
+    shadows: Option<&CutAway>,
 ) -> Vec<f64> {
     let cam = &scene.camera;
     let (w, h) = (cam.width, cam.height);
@@ -180,7 +206,10 @@ fn fillets_image(
                 // The shading normal: the same fraction of the turn from the
                 // faces' shading normals at t (equal to g between flat faces).
                 let n = shading_sweep(e, t, (phi - phi0) / (phi1 - phi0)).unwrap_or(g);
-                let Some(((sx, sy), _, radiance)) = shade_element(scene, &material, model, x, n)
+                let eps = 1e-6 * scene.extent;
+                let lit = |light: &Light| shadows.is_none_or(|c| c.fillet_lit(e, x, g, light, eps));
+                let Some(((sx, sy), _, radiance)) =
+                    shade_element(scene, &material, model, x, n, &lit)
                 else {
                     continue;
                 };
@@ -222,6 +251,7 @@ fn shade_element(
     model: Model,
     x: DVec3,
     n: DVec3,
+    lit: &dyn Fn(&Light) -> bool,
 ) -> Option<((f64, f64), f64, f64)> {
     let cam = &scene.camera;
     let (sx, sy, _) = cam.project(x)?;
@@ -235,7 +265,7 @@ fn shade_element(
     }
     let setup = material.setup(model, nv);
     let mut radiance = 0.0;
-    for light in &scene.lights {
+    for light in scene.lights.iter().filter(|&light| lit(light)) {
         let Some(inc) = light.incident(x) else {
             continue;
         };

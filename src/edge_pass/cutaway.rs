@@ -23,7 +23,7 @@ use glam::DVec3;
 
 use crate::render::bvh::Bvh;
 use crate::render::face::FaceBuffers;
-use crate::render::scene::{Scene, WorldEdge};
+use crate::render::scene::{Light, Scene, WorldEdge};
 
 /// Slack on the strip's width and the arc's ends, relative to r: the hit
 /// points are float32.
@@ -86,6 +86,42 @@ impl<'a> CutAway<'a> {
             .occluded_where(origin, dir, reach, ignore, &|tri, t| {
                 self.counts(tri, origin, dir, t, reach)
             })
+    }
+
+    /// Whether `light` reaches the point `x` of edge `e`'s fillet, of
+    /// normal `n` there, past the bevelled solid; `eps` lifts the ray off
+    /// the surface. The light's direction is taken from the point itself:
+    /// an occluder some distance away turns a direction error into a
+    /// shadow boundary misplaced by that distance times it.
+    ///
+    /// A convex fillet lies inside the sharp solid, in the wedge that the
+    /// bevel cuts away between its faces' planes: the ray leaves that
+    /// wedge through one of them, and what it meets before (the faces' own
+    /// neighbours, the next facet of a tessellated rim) is no longer
+    /// there. It starts where it leaves. Either kind of fillet is never
+    /// shadowed by its own two triangles.
+    pub fn fillet_lit(&self, e: &WorldEdge, x: DVec3, n: DVec3, light: &Light, eps: f64) -> bool {
+        let Some(inc) = light.incident(x) else {
+            return false;
+        };
+        let l = inc.to_light;
+        let inside = if e.concave {
+            0.0
+        } else {
+            [e.u, super::splat::face_b_normal(e)]
+                .iter()
+                .filter(|f| f.dot(l) > 0.0)
+                .map(|f| ((e.p0 - x).dot(*f) / f.dot(l)).max(0.0))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let inside = if inside.is_finite() { inside } else { 0.0 };
+        let origin = x + n * eps + l * inside;
+        let reach = if inc.distance.is_finite() {
+            inc.distance - inside - 2.0 * eps
+        } else {
+            f64::INFINITY
+        };
+        reach <= 0.0 || !self.occluded(origin, l, reach, &e.faces)
     }
 
     /// Whether a blend point that the face pass's buffers hide is seen

@@ -26,16 +26,23 @@ const END_INSET: f64 = 1.0 / 32.0;
 
 /// The lit part of a section: up to two ranges of the normal angle φ,
 /// in increasing order, within the section.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LitRanges {
     ranges: [[f64; 2]; 2],
     count: usize,
+    peak_lit: bool,
 }
 
 impl LitRanges {
     /// The ranges.
     pub fn ranges(&self) -> &[[f64; 2]] {
         &self.ranges[..self.count]
+    }
+
+    /// Whether the light reaches the lobe's peak (clamped into the
+    /// section).
+    pub fn peak_lit(&self) -> bool {
+        self.peak_lit
     }
 
     /// Whether no part of the section is lit.
@@ -55,16 +62,14 @@ impl LitRanges {
 /// where `reaches(φ)` tells whether the light reaches the fillet point at
 /// normal angle φ.
 pub fn lit_ranges(a: f64, b: f64, peak: f64, mut reaches: impl FnMut(f64) -> bool) -> LitRanges {
-    let mut out = LitRanges {
-        ranges: [[0.0; 2]; 2],
-        count: 0,
-    };
+    let mut out = LitRanges::default();
     if b <= a {
         return out;
     }
     let inset = END_INSET * (b - a);
     let probes = [a + inset, peak.clamp(a + inset, b - inset), b - inset];
     let lit = [reaches(probes[0]), reaches(probes[1]), reaches(probes[2])];
+    out.peak_lit = lit[1];
     if lit[0] == lit[1] && lit[1] == lit[2] {
         if lit[0] {
             out.push(a, b);

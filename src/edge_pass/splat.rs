@@ -616,6 +616,19 @@ pub(super) fn face_b_normal(e: &WorldEdge) -> DVec3 {
     th.cos() * e.u + th.sin() * e.w
 }
 
+/// Shadow boundaries found between two light nodes of an edge, at most
+/// (`draw_edge`).
+const MAX_BOUNDARIES: usize = 4;
+
+/// Light `i`'s reach of a section as two bits (of the first 32 lights):
+/// whether it reaches any of it, and whether it reaches the lobe's peak.
+/// The light's flux steps where either changes: as a shadow boundary
+/// crosses the peak, and as the last lit part goes.
+fn reach_bits(i: usize, ranges: &super::lit::LitRanges) -> u64 {
+    let bit = 2 * (i % 32);
+    (u64::from(!ranges.is_empty()) << bit) | (u64::from(ranges.peak_lit()) << (bit + 1))
+}
+
 /// One splat step of an edge: where along it, its view, its middle in
 /// camera space, the line's screen normal, and where its cells' visibility
 /// begins in [`DrawScratch::seen`].
@@ -645,6 +658,12 @@ pub(super) struct DrawScratch<'a> {
     /// computed.
     node_light: Vec<SliceLight>,
     node_lit: Vec<bool>,
+    /// Per node, its parameter t along the edge; and the nodes in order
+    /// of t.
+    node_ts: Vec<f64>,
+    node_order: Vec<u32>,
+    /// Per uniform node, the lights that reach it (one bit each).
+    node_reached: Vec<u64>,
     bound_ends: Vec<Option<Option<super::band::Line>>>,
     band: BandScratch,
     cuts: Vec<f64>,
@@ -674,6 +693,9 @@ fn draw_edge<'a>(
         need,
         node_light,
         node_lit,
+        node_ts,
+        node_order,
+        node_reached,
         bound_ends,
         band,
         cuts,
@@ -863,63 +885,49 @@ fn draw_edge<'a>(
         w: e.w,
         phi: [phi0, phi1],
     };
-    let face_b = face_b_normal(e);
-    let mut lighting_at = |t: f64, need: &[bool], out: &mut [SliceLight]| {
-        out.fill(SliceLight::default());
+    // Where across the section at t light `light` reaches the fillet:
+    // the part facing both it and the viewer, less what is in shadow (a
+    // shadow boundary may cross the section, `super::lit`).
+    let light_reach = |light: &Light, t: f64| {
+        let none = super::lit::LitRanges::default();
         let mid = point(phi0 + half, t);
         let view = cam.view_direction(mid);
+        let Some(inc) = light.incident(mid) else {
+            return none;
+        };
+        let Some((a, b)) = super::integral::visible_range(&sweep, inc.to_light, view) else {
+            return none;
+        };
+        let hv = (inc.to_light + view).normalize();
+        let phi_h = super::trig::atan2(hv.dot(e.w), hv.dot(e.u));
+        let c = 0.5 * (a + b);
+        let phi_h = phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
+        let reaches = |phi: f64| occluders.fillet_lit(e, point(phi, t), normal(phi), light, eps);
+        super::lit::lit_ranges(a, b, phi_h, reaches)
+    };
+    // Which lights reach the section at t (`reach_bits`): where two nodes
+    // differ, a shadow boundary crosses the fillet between them.
+    let reached_by = |t: f64| {
+        scene
+            .lights
+            .iter()
+            .enumerate()
+            .fold(0u64, |bits, (i, light)| {
+                bits | reach_bits(i, &light_reach(light, t))
+            })
+    };
+    // Returns which lights reach the section (as `reached_by`).
+    let mut lighting_at = |t: f64, need: &[bool], out: &mut [SliceLight]| -> u64 {
+        out.fill(SliceLight::default());
         lit.clear();
-        for light in &scene.lights {
-            let Some(inc) = light.incident(mid) else {
-                continue;
-            };
-            let Some((a, b)) = super::integral::visible_range(&sweep, inc.to_light, view) else {
-                continue;
-            };
-            let hv = (inc.to_light + view).normalize();
-            let phi_h = super::trig::atan2(hv.dot(e.w), hv.dot(e.u));
-            let c = 0.5 * (a + b);
-            let phi_h =
-                phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
-            // A convex fillet lies inside the sharp solid, in the wedge
-            // that the bevel cuts away between face A's and face B's
-            // planes: the ray leaves that wedge through one of them, and
-            // what it meets before (the faces' own neighbours, the next
-            // facet of a tessellated rim) is no longer there. It starts
-            // where it leaves.
-            let reaches = |phi: f64| {
-                // The light's direction from the point itself: an occluder
-                // some distance away turns a direction error into a
-                // shadow boundary misplaced by that distance times it.
-                let fillet_point = point(phi, t);
-                let Some(inc) = light.incident(fillet_point) else {
-                    return false;
-                };
-                let l = inc.to_light;
-                let inside = if e.concave {
-                    0.0
-                } else {
-                    [e.u, face_b]
-                        .iter()
-                        .filter(|n| n.dot(l) > 0.0)
-                        .map(|n| ((e.p0 - fillet_point).dot(*n) / n.dot(l)).max(0.0))
-                        .fold(f64::INFINITY, f64::min)
-                };
-                let inside = if inside.is_finite() { inside } else { 0.0 };
-                let origin = fillet_point + normal(phi) * eps + l * inside;
-                let reach = if inc.distance.is_finite() {
-                    inc.distance - inside - 2.0 * eps
-                } else {
-                    f64::INFINITY
-                };
-                reach <= 0.0 || !occluders.occluded(origin, l, reach, &e.faces)
-            };
-            // A shadow boundary may cross the section (`super::lit`).
-            let ranges = super::lit::lit_ranges(a, b, phi_h, reaches);
+        let mut reached = 0u64;
+        for (i, light) in scene.lights.iter().enumerate() {
+            let ranges = light_reach(light, t);
+            reached |= reach_bits(i, &ranges);
             lit.extend(ranges.ranges().iter().map(|&range| (light, range)));
         }
         if lit.is_empty() {
-            return;
+            return reached;
         }
         // The shading sweep at t: from the faces' shading normals there
         // (they vary along the edge beside a smooth-shaded face), mapped
@@ -1052,6 +1060,7 @@ fn draw_edge<'a>(
                 }
             }
         }
+        reached
     };
 
     // Pass 1: per splat step, the screen frame and which cells are seen
@@ -1130,12 +1139,11 @@ fn draw_edge<'a>(
             .max((screen_len / LIGHT_PX).ceil() as usize)
             .clamp(1, steps)
     };
-    let node_t = |k: usize| ta + (tb - ta) * (k as f64 + 0.5) / nodes as f64;
-    let bracket = |t: f64| -> (usize, usize, f64) {
+    let uniform_t = |k: usize| ta + (tb - ta) * (k as f64 + 0.5) / nodes as f64;
+    let uniform_bracket = |t: f64| -> (usize, usize) {
         let x = ((t - ta) / (tb - ta) * nodes as f64 - 0.5).clamp(0.0, (nodes - 1) as f64);
         let k0 = (x.floor() as usize).min(nodes - 1);
-        let k1 = (k0 + 1).min(nodes - 1);
-        (k0, k1, x - k0 as f64)
+        (k0, (k0 + 1).min(nodes - 1))
     };
     // Node k needs `need[k * slices..(k + 1) * slices]`.
     need.clear();
@@ -1147,7 +1155,7 @@ fn draw_edge<'a>(
             .any(|&c| c)
     };
     for st in step_list.iter() {
-        let (k0, k1, _) = bracket(st.t);
+        let (k0, k1) = uniform_bracket(st.t);
         for s in 0..slices {
             if slice_seen(st, s) {
                 need[k0 * slices + s] = true;
@@ -1158,17 +1166,118 @@ fn draw_edge<'a>(
     node_light.clear();
     node_light.resize(nodes * slices, SliceLight::default());
     node_lit.clear();
+    node_ts.clear();
+    node_reached.clear();
     for (k, (need, light)) in need
         .chunks(slices)
         .zip(node_light.chunks_mut(slices))
         .enumerate()
     {
         let needed = need.iter().any(|&n| n);
-        if needed {
-            lighting_at(node_t(k), need, light);
-        }
+        node_reached.push(if needed {
+            lighting_at(uniform_t(k), need, light)
+        } else {
+            0
+        });
         node_lit.push(needed);
+        node_ts.push(uniform_t(k));
     }
+    // Where two neighbouring nodes differ in the lights that reach the
+    // fillet, a shadow boundary crosses it between them, and linear
+    // interpolation would spread its step over their distance (up to
+    // LIGHT_PX). The boundary is found by bisection (shadow rays only) to
+    // within one splat step, and a node is added on either side of it.
+    // The spans to search: between neighbouring nodes, and (on an edge of
+    // several nodes) from each end of the edge to its nearest node, past
+    // which that node's light holds: (t, reach) at either end, and the
+    // nodes whose slices the span's steps need.
+    let last = nodes - 1;
+    let mut spans = Vec::new();
+    if nodes > 1 {
+        if node_lit[0] {
+            spans.push(((ta, reached_by(ta)), (uniform_t(0), node_reached[0]), 0, 0));
+        }
+        for k in 0..last {
+            if node_lit[k] && node_lit[k + 1] {
+                let ends = (
+                    (uniform_t(k), node_reached[k]),
+                    (uniform_t(k + 1), node_reached[k + 1]),
+                );
+                spans.push((ends.0, ends.1, k, k + 1));
+            }
+        }
+        if node_lit[last] {
+            spans.push((
+                (uniform_t(last), node_reached[last]),
+                (tb, reached_by(tb)),
+                last,
+                last,
+            ));
+        }
+    }
+    for (from, to, k0, k1) in spans {
+        if from.1 == to.1 {
+            continue;
+        }
+        let mut from = from;
+        // Their steps lie between nodes k0 and k1: they need what those
+        // two need.
+        let union: Vec<bool> = (0..slices)
+            .map(|s| need[k0 * slices + s] || need[k1 * slices + s])
+            .collect();
+        // Each boundary in turn, from the span's start on: bisect
+        // [from, to] for where the reach first changes, add the nodes
+        // about it, and go on from there (a light may cross its peak and
+        // leave the section within one span), at most MAX_BOUNDARIES
+        // times.
+        for _ in 0..MAX_BOUNDARIES {
+            if from.1 == to.1 || to.0 - from.0 <= dt {
+                break;
+            }
+            let (mut lo, mut hi) = (from.0, to);
+            while hi.0 - lo > dt {
+                let mid = 0.5 * (lo + hi.0);
+                let at_mid = reached_by(mid);
+                if at_mid == from.1 {
+                    lo = mid;
+                } else {
+                    hi = (mid, at_mid);
+                }
+            }
+            for t in [lo, hi.0] {
+                let first = node_light.len();
+                node_light.resize(first + slices, SliceLight::default());
+                lighting_at(t, &union, &mut node_light[first..]);
+                node_lit.push(true);
+                node_ts.push(t);
+            }
+            from = hi;
+        }
+    }
+    // The nodes in order along the edge.
+    node_order.clear();
+    node_order.extend(0..node_ts.len() as u32);
+    node_order.sort_by(|&a, &b| node_ts[a as usize].total_cmp(&node_ts[b as usize]));
+    let sorted_t = |i: usize| node_ts[node_order[i] as usize];
+    let count = node_order.len();
+    // The nodes about t (their storage indices) and t's fraction of the
+    // way from one to the other; past the first or last node, that node.
+    let bracket = |t: f64| -> (usize, usize, f64) {
+        let above = node_order.partition_point(|&k| node_ts[k as usize] <= t);
+        let (i0, i1) = match above {
+            0 => (0, 0),
+            n if n >= count => (count - 1, count - 1),
+            n => (n - 1, n),
+        };
+        let (t0, t1) = (sorted_t(i0), sorted_t(i1));
+        let f = if t1 > t0 {
+            ((t - t0) / (t1 - t0)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (node_order[i0] as usize, node_order[i1] as usize, f)
+    };
+    let node_t = |k: usize| node_ts[k];
     let node_light = |k: usize| node_lit[k].then(|| &node_light[k * slices..(k + 1) * slices]);
 
     // Pass 3: splat every step. Each step projects the cell bounds it
