@@ -1200,8 +1200,10 @@ fn shadowed_edge_against_brute_force(
     let occluders = CutAway::new(&scene, &bvh);
     let mut alone = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
     alone.edges = vec![edge.clone()];
-    let truth = brute::specular_image_shadowed(&alone, Model::Principled, 40.0, 100.0, &occluders);
-    let away = brute::away_from_corners(&alone);
+    let truth = brute::specular_image_shadowed(&alone, Model::Principled, 40.0, 400.0, &occluders);
+    // (The trims come from every edge at the vertices, so the mask from
+    // the whole scene.)
+    let away = brute::away_from_corners(&scene);
     let keep: Vec<bool> = (0..w * h)
         .map(|i| away[i] && frame.edge.edge_id[i] == edge.id)
         .collect();
@@ -1225,17 +1227,25 @@ fn shadowed_edge_against_brute_force(
 ///   left throws the post's shadow over the block's front top edge, its
 ///   sides oblique to the edge: the lit length ends between the pass's
 ///   light nodes (8 px apart), where linear interpolation spread the step
-///   over their distance. Measured: flux +0.004%, RMSE 0.50%; with the
-///   nodes only, no nodes added about the boundaries, RMSE 2.4%.
+///   over their distance. Measured: flux +0.008%, RMSE 0.51% over 256
+///   pixels; with the nodes only, no nodes added about the boundaries,
+///   RMSE 2.4%.
 /// - Printed, not asserted: the plate with a boss and a pocket, lit only
 ///   by its low front light (the boss-and-pocket scene's light 2). The
 ///   pocket's front rim shadows the floor cove at the back wall's foot,
 ///   the boundary across the cove's section between the lobe's peak (in
 ///   shadow) and the wall (lit). With one shadow ray per section, at the
-///   peak, that cove was dark. Measured now: flux +0.14%, RMSE 6.8% over
-///   its 42 pixels, of which three at its end beside the pocket's corner,
-///   just outside the corner mask, are 16–60% off and the rest about 1%
-///   high; not yet explained, so not held to the tolerances.
+///   peak, that cove was dark. Measured now: flux −0.73%, RMSE 5.7% over
+///   its 34 pixels, the rest within 0.3% but for a pixel 8 px from the
+///   pocket's corner, 16% dark. With light nodes at every splat step
+///   (LIGHT_PX 0.5) that pixel is within 0.2%, so the light changes
+///   there between two nodes that agree on every light's reach (perhaps a
+///   shadow from the pocket's corner that comes and goes; not yet
+///   confirmed); it is printed, not held.
+///
+/// The brute force takes 400 elements per pixel of the fillet's width
+/// across (at 100 the pocket's cove, its shadow boundary near the lobe's
+/// peak, came out 1% low).
 #[test]
 fn shadow_boundaries_on_a_fillet_match_a_brute_force_integral() {
     use edgeflux::parts::{box_part, Light, SceneSpec};

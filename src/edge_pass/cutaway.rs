@@ -159,14 +159,21 @@ impl<'a> CutAway<'a> {
             return false;
         }
         let front = origin + dir * ((a - origin).dot(n) / facing);
-        if !strips
-            .iter()
-            .any(|&i| in_strip(&self.edges[i as usize], front))
-        {
+        let crossed = |i: &u32| in_strip(&self.edges[*i as usize], front);
+        if !strips.iter().any(crossed) {
             return false;
         }
         // The point itself, `depth` in front of the camera on that ray.
         let along = depth / (-dir.dot(cam.back)).max(1e-300);
+        // Where the ray meets the arc of a fillet whose strip it crosses,
+        // that fillet hides the point: no traversal needed.
+        if strips
+            .iter()
+            .filter(|i| crossed(i))
+            .any(|&i| meets_arc(&self.edges[i as usize], origin, dir, along))
+        {
+            return false;
+        }
         let eps = 1e-6 * scene.extent;
         let point = origin + dir * along;
         !self.occluded(point - dir * eps, -dir, along - 2.0 * eps, own)

@@ -11,12 +11,30 @@
 //! tail (the cove's band flux was 0.1% of Cycles' for that light).
 //!
 //! So the section is probed at its two ends (inset by 1/32 of its width,
-//! where N·L or N·V reaches 0) and at the lobe's peak. Where two adjacent
+//! where N·L or N·V reaches 0) and at the lobe's peak (`PROBES` of
+//! them; more would go evenly between the ends). Where two adjacent
 //! probes disagree, the boundary between them is found by bisection to
-//! 2^−10 of their distance. The lit part is then at most two ranges: lit,
-//! shadowed, lit (an occluder whose shadow falls on the peak only), or a
-//! single range. A shadow narrower than the probes' spacing that no probe
-//! meets is missed; it would be narrower than half the fillet.
+//! 2^−10 of their distance, and opens or closes a lit range. With three
+//! probes the lit part is at most two ranges: lit, shadowed, lit (an
+//! occluder whose shadow falls on the peak only), or a single range. A
+//! shadow narrower than the probes' spacing that no probe meets is
+//! missed; it would be narrower than half the fillet.
+
+/// Probes across a section: its two ends and the lobe's peak, and, past
+/// three, evenly between the ends. Five and nine give the same figures
+/// to 0.3% in flux and 0.1% in RMSE on
+/// `shadow_boundaries_on_a_fillet_match_a_brute_force_integral`'s parts.
+/// Probing the ends only where the peak is in shadow halves the extra
+/// shadow rays on the 200k-edge assembly (937k → 557k, against 248k
+/// with the peak alone) and changes neither test part, but takes back
+/// spot_dielectric's gain against Cycles (composite RMSE 0.0083 → 0.0069
+/// with both ends probed, 0.0082 without): a lit peak's shadowed tail
+/// counts there.
+const PROBES: usize = 3;
+
+/// Most lit ranges a section can have: one more than half the probes'
+/// gaps.
+const MAX_RANGES: usize = PROBES / 2 + 1;
 
 /// Bisection steps between two disagreeing probes.
 const BISECTIONS: usize = 10;
@@ -24,11 +42,11 @@ const BISECTIONS: usize = 10;
 /// The section's ends are probed this fraction of its width inside it.
 const END_INSET: f64 = 1.0 / 32.0;
 
-/// The lit part of a section: up to two ranges of the normal angle φ,
+/// The lit part of a section: up to `MAX_RANGES` ranges of the normal angle φ,
 /// in increasing order, within the section.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LitRanges {
-    ranges: [[f64; 2]; 2],
+    ranges: [[f64; 2]; MAX_RANGES],
     count: usize,
     peak_lit: bool,
 }
@@ -61,50 +79,71 @@ impl LitRanges {
 /// The lit part of the section [a, b] (a < b) whose lobe peaks at `peak`,
 /// where `reaches(φ)` tells whether the light reaches the fillet point at
 /// normal angle φ.
-pub fn lit_ranges(a: f64, b: f64, peak: f64, mut reaches: impl FnMut(f64) -> bool) -> LitRanges {
+pub fn lit_ranges(a: f64, b: f64, peak: f64, reaches: impl FnMut(f64) -> bool) -> LitRanges {
+    lit_ranges_to(a, b, peak, BISECTIONS, reaches)
+}
+
+/// Whether the light reaches any of the section and its peak, from the
+/// probes alone (no bisection): [`lit_ranges`]' `is_empty` and `peak_lit`
+/// for a third of its shadow rays or fewer.
+pub fn probe_reach(a: f64, b: f64, peak: f64, reaches: impl FnMut(f64) -> bool) -> LitRanges {
+    lit_ranges_to(a, b, peak, 0, reaches)
+}
+
+/// [`lit_ranges`] with each boundary bisected `bisections` times (with
+/// none, it lies halfway between its probes).
+fn lit_ranges_to(
+    a: f64,
+    b: f64,
+    peak: f64,
+    bisections: usize,
+    mut reaches: impl FnMut(f64) -> bool,
+) -> LitRanges {
     let mut out = LitRanges::default();
     if b <= a {
         return out;
     }
     let inset = END_INSET * (b - a);
-    let probes = [a + inset, peak.clamp(a + inset, b - inset), b - inset];
-    let lit = [reaches(probes[0]), reaches(probes[1]), reaches(probes[2])];
-    out.peak_lit = lit[1];
-    if lit[0] == lit[1] && lit[1] == lit[2] {
-        if lit[0] {
-            out.push(a, b);
-        }
-        return out;
+    let (lo, hi) = (a + inset, b - inset);
+    // The ends, the peak, and between them evenly (in order).
+    let peak = peak.clamp(lo, hi);
+    let mut probes = [0.0; PROBES];
+    for (k, p) in probes.iter_mut().enumerate() {
+        *p = lo + (hi - lo) * k as f64 / (PROBES - 2) as f64;
     }
-    // The boundary between probes i and i + 1 (they disagree).
-    let mut boundary = |i: usize| {
-        let (mut lo, mut hi) = (probes[i], probes[i + 1]);
-        for _ in 0..BISECTIONS {
-            let mid = 0.5 * (lo + hi);
+    probes[PROBES - 1] = peak;
+    probes.sort_by(f64::total_cmp);
+    let mut lit = [false; PROBES];
+    for (l, &p) in lit.iter_mut().zip(&probes) {
+        *l = reaches(p);
+        if p == peak {
+            out.peak_lit = *l;
+        }
+    }
+    // Walk the probes: each disagreeing pair's boundary, by bisection,
+    // opens or closes a lit range (a lit first probe opens one at a).
+    let mut open = lit[0].then_some(a);
+    for i in 0..PROBES - 1 {
+        if lit[i] == lit[i + 1] {
+            continue;
+        }
+        let (mut l, mut h) = (probes[i], probes[i + 1]);
+        for _ in 0..bisections {
+            let mid = 0.5 * (l + h);
             if reaches(mid) == lit[i] {
-                lo = mid;
+                l = mid;
             } else {
-                hi = mid;
+                h = mid;
             }
         }
-        0.5 * (lo + hi)
-    };
-    match lit {
-        [true, true, false] => out.push(a, boundary(1)),
-        [false, true, true] => out.push(boundary(0), b),
-        [true, false, false] => out.push(a, boundary(0)),
-        [false, false, true] => out.push(boundary(1), b),
-        [false, true, false] => {
-            let lo = boundary(0);
-            out.push(lo, boundary(1));
+        let at = 0.5 * (l + h);
+        match open.take() {
+            Some(from) => out.push(from, at),
+            None => open = Some(at),
         }
-        [true, false, true] => {
-            let first = boundary(0);
-            let second = boundary(1);
-            out.push(a, first);
-            out.push(second, b);
-        }
-        _ => unreachable!("the probes disagree"),
+    }
+    if let Some(from) = open {
+        out.push(from, b);
     }
     out
 }
@@ -139,6 +178,18 @@ mod tests {
             lit_ranges(a, b, 0.8, |p| !(0.6..=1.0).contains(&p)),
             &[[a, 0.6], [1.0, b]],
         );
+        // The probes alone tell whether any of it is lit, and its peak.
+        for (peak, reaches) in [(0.5, 1.1), (0.5, 0.3), (1.2, 0.3)] {
+            let shadowed_beyond = |p: f64| p < reaches;
+            let (full, quick) = (
+                lit_ranges(a, b, peak, shadowed_beyond),
+                probe_reach(a, b, peak, shadowed_beyond),
+            );
+            assert_eq!(
+                (full.is_empty(), full.peak_lit()),
+                (quick.is_empty(), quick.peak_lit())
+            );
+        }
         // A peak outside the section is probed at the nearer end.
         check(lit_ranges(a, b, 5.0, |p| p > 0.9), &[[0.9, b]]);
         // An empty section has no lit part.

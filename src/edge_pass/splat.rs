@@ -888,7 +888,9 @@ fn draw_edge<'a>(
     // Where across the section at t light `light` reaches the fillet:
     // the part facing both it and the viewer, less what is in shadow (a
     // shadow boundary may cross the section, `super::lit`).
-    let light_reach = |light: &Light, t: f64| {
+    // With `bisect` false, from the probes alone: whether it reaches any
+    // of the section, and the lobe's peak (`super::lit::probe_reach`).
+    let light_reach = |light: &Light, t: f64, bisect: bool| {
         let none = super::lit::LitRanges::default();
         let mid = point(phi0 + half, t);
         let view = cam.view_direction(mid);
@@ -903,7 +905,11 @@ fn draw_edge<'a>(
         let c = 0.5 * (a + b);
         let phi_h = phi_h + std::f64::consts::TAU * ((c - phi_h) / std::f64::consts::TAU).round();
         let reaches = |phi: f64| occluders.fillet_lit(e, point(phi, t), normal(phi), light, eps);
-        super::lit::lit_ranges(a, b, phi_h, reaches)
+        if bisect {
+            super::lit::lit_ranges(a, b, phi_h, reaches)
+        } else {
+            super::lit::probe_reach(a, b, phi_h, reaches)
+        }
     };
     // Which lights reach the section at t (`reach_bits`): where two nodes
     // differ, a shadow boundary crosses the fillet between them.
@@ -913,7 +919,7 @@ fn draw_edge<'a>(
             .iter()
             .enumerate()
             .fold(0u64, |bits, (i, light)| {
-                bits | reach_bits(i, &light_reach(light, t))
+                bits | reach_bits(i, &light_reach(light, t, false))
             })
     };
     // Returns which lights reach the section (as `reached_by`).
@@ -922,7 +928,7 @@ fn draw_edge<'a>(
         lit.clear();
         let mut reached = 0u64;
         for (i, light) in scene.lights.iter().enumerate() {
-            let ranges = light_reach(light, t);
+            let ranges = light_reach(light, t, true);
             reached |= reach_bits(i, &ranges);
             lit.extend(ranges.ranges().iter().map(|&range| (light, range)));
         }
