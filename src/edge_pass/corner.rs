@@ -45,7 +45,8 @@ use std::cell::Cell;
 
 use super::cutaway::CutAway;
 use super::splat::{
-    face_b_normal, visible_beside_remembering, EdgeSplats, EndsByVertex, Splat, NOT_SEEN,
+    face_b_normal, hidden_behind, visible_beside_remembering, EdgeSplats, EndsByVertex, Splat,
+    NOT_SEEN,
 };
 use crate::render::coverage::{area, HalfPlane, Polygon};
 use crate::render::face::FaceBuffers;
@@ -479,8 +480,8 @@ pub(super) fn draw_corner(
     let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
     let screen = |x: DVec3| cam.project(x).map(|p| [p.0, p.1]);
     let seen = |at: (f64, f64, f64)| {
-        visible_beside_remembering(scene, faces, &own, &[], corner.vertex, at, &last_judged)
-            || occluders.seen_past_cut(scene, faces, at, &corner.tris)
+        hidden_behind(scene, faces, &own, &[], corner.vertex, at, &last_judged)
+            .is_none_or(|tri| occluders.seen_past_cut(scene, tri, at, &corner.tris))
     };
     if let Some(saddle) = &corner.saddle {
         let lit = saddle_lights(scene, occluders, corner, saddle);

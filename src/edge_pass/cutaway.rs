@@ -22,7 +22,6 @@ use std::f64::consts::TAU;
 use glam::DVec3;
 
 use crate::render::bvh::Bvh;
-use crate::render::face::FaceBuffers;
 use crate::render::scene::{Light, Scene, WorldEdge};
 
 /// Slack on the strip's width and the arc's ends, relative to r: the hit
@@ -124,10 +123,11 @@ impl<'a> CutAway<'a> {
         reach <= 0.0 || !self.occluded(origin, l, reach, &e.faces)
     }
 
-    /// Whether a blend point that the face pass's buffers hide is seen
-    /// past the sharp corner that a convex fillet cut away: at screen
-    /// position (sx, sy) and camera depth `depth`, with its own triangles
-    /// `own`. The buffers see the sharp solid, which is the truth for the
+    /// Whether a blend point that the face pass's buffers hide behind
+    /// triangle `tri` (the sample in front, `splat::hidden_behind`) is
+    /// seen past the sharp corner that a convex fillet cut away: at
+    /// screen position (sx, sy) and camera depth `depth`, with its own
+    /// triangles `own`. The buffers see the sharp solid, which is the truth for the
     /// faces but not for what lies behind a filleted edge: a cove's foot
     /// behind a pocket's filleted rim shows, to a camera looking down into
     /// the pocket, further in than the sharp rim lets the buffers see. So
@@ -137,14 +137,10 @@ impl<'a> CutAway<'a> {
     pub fn seen_past_cut(
         &self,
         scene: &Scene,
-        faces: &FaceBuffers,
+        tri: u32,
         (sx, sy, depth): (f64, f64, f64),
         own: &[u32],
     ) -> bool {
-        if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
-            return false;
-        }
-        let (tri, _) = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
         let Some(strips) = self.strips_on(tri) else {
             return false;
         };

@@ -558,31 +558,48 @@ pub(super) fn visible_beside_remembering(
     at: (f64, f64, f64),
     last: &Cell<(u32, bool)>,
 ) -> bool {
+    hidden_behind(scene, faces, own, beside, anchor, at, last).is_none()
+}
+
+/// [`visible_beside_remembering`] as what hides the point: `None` where
+/// it is visible, else the triangle in front of it (`u32::MAX` outside
+/// the frame), for [`super::cutaway::CutAway::seen_past_cut`].
+pub(super) fn hidden_behind(
+    scene: &Scene,
+    faces: &FaceBuffers,
+    own: &[(u32, DVec3)],
+    beside: &[u32],
+    anchor: DVec3,
+    at: (f64, f64, f64),
+    last: &Cell<(u32, bool)>,
+) -> Option<u32> {
     let (sx, sy, depth) = at;
     if sx < 0.0 || sy < 0.0 || sx >= faces.width as f64 || sy >= faces.height as f64 {
-        return false;
+        return Some(u32::MAX);
     }
     let (tri, seen) = faces.nearest_sample(sx as usize, sy as usize, sx, sy);
     if tri == u32::MAX || own.iter().any(|&(t, _)| t == tri) || beside.contains(&tri) {
-        return true;
+        return None;
     }
     let seen = seen as f64;
     if seen >= depth * (1.0 - 1e-6) {
-        return true;
+        return None;
     }
     let (last_tri, last_coplanar) = last.get();
-    if last_tri == tri {
-        return last_coplanar;
-    }
-    // A surface coplanar with an own face, seen from its front, is the
-    // blend's own neighbourhood (a face split into several triangles).
-    let p = scene.positions[scene.triangles[tri as usize][0] as usize].as_dvec3();
-    let view = scene.camera.view_direction(p);
-    let coplanar = own
-        .iter()
-        .any(|&(_, normal)| scene.in_plane(tri, normal, anchor) && normal.dot(view) > 0.0);
-    last.set((tri, coplanar));
-    coplanar
+    let coplanar = if last_tri == tri {
+        last_coplanar
+    } else {
+        // A surface coplanar with an own face, seen from its front, is the
+        // blend's own neighbourhood (a face split into several triangles).
+        let p = scene.positions[scene.triangles[tri as usize][0] as usize].as_dvec3();
+        let view = scene.camera.view_direction(p);
+        let coplanar = own
+            .iter()
+            .any(|&(_, normal)| scene.in_plane(tri, normal, anchor) && normal.dot(view) > 0.0);
+        last.set((tri, coplanar));
+        coplanar
+    };
+    (!coplanar).then_some(tri)
 }
 
 /// K = |n_s·J m| / |T × V| at world point `x` for edge direction `t_dir`
@@ -662,8 +679,10 @@ pub(super) struct DrawScratch<'a> {
     /// of t.
     node_ts: Vec<f64>,
     node_order: Vec<u32>,
-    /// Per uniform node, the lights that reach it (one bit each).
+    /// Per uniform node, the lights that reach it (`reach_bits`).
     node_reached: Vec<u64>,
+    /// The slices a node added about a shadow boundary needs.
+    span_need: Vec<bool>,
     bound_ends: Vec<Option<Option<super::band::Line>>>,
     band: BandScratch,
     cuts: Vec<f64>,
@@ -696,6 +715,7 @@ fn draw_edge<'a>(
         node_ts,
         node_order,
         node_reached,
+        span_need,
         bound_ends,
         band,
         cuts,
@@ -723,15 +743,9 @@ fn draw_edge<'a>(
         let none = [u32::MAX; 2];
         let (a, b) = (near(0).unwrap_or(none), near(1).unwrap_or(none));
         let ids = [a[0], a[1], b[0], b[1]];
-        visible_beside_remembering(
-            scene,
-            faces,
-            &own,
-            &ids,
-            e.p0,
-            (sx, sy, depth),
-            &last_judged,
-        ) || occluders.seen_past_cut(scene, faces, (sx, sy, depth), &e.faces)
+        let at = (sx, sy, depth);
+        hidden_behind(scene, faces, &own, &ids, e.p0, at, &last_judged)
+            .is_none_or(|tri| occluders.seen_past_cut(scene, tri, at, &e.faces))
     };
     let mut out = EdgeSplats::new();
     let axis = e.p1 - e.p0;
@@ -1198,39 +1212,31 @@ fn draw_edge<'a>(
     // which that node's light holds: (t, reach) at either end, and the
     // nodes whose slices the span's steps need.
     let last = nodes - 1;
-    let mut spans = Vec::new();
-    if nodes > 1 {
-        if node_lit[0] {
-            spans.push(((ta, reached_by(ta)), (uniform_t(0), node_reached[0]), 0, 0));
+    for k in (0..=nodes).filter(|_| nodes > 1) {
+        // Span k: from the start to node 0, between nodes k − 1 and k,
+        // or from the last node to the end.
+        let (k0, k1) = match k {
+            0 => (0, 0),
+            k if k == nodes => (last, last),
+            k => (k - 1, k),
+        };
+        if !(node_lit[k0] && node_lit[k1]) {
+            continue;
         }
-        for k in 0..last {
-            if node_lit[k] && node_lit[k + 1] {
-                let ends = (
-                    (uniform_t(k), node_reached[k]),
-                    (uniform_t(k + 1), node_reached[k + 1]),
-                );
-                spans.push((ends.0, ends.1, k, k + 1));
-            }
-        }
-        if node_lit[last] {
-            spans.push((
-                (uniform_t(last), node_reached[last]),
-                (tb, reached_by(tb)),
-                last,
-                last,
-            ));
-        }
-    }
-    for (from, to, k0, k1) in spans {
+        let node = |k: usize| (uniform_t(k), node_reached[k]);
+        let (from, to) = match k {
+            0 => ((ta, reached_by(ta)), node(0)),
+            k if k == nodes => (node(last), (tb, reached_by(tb))),
+            k => (node(k - 1), node(k)),
+        };
         if from.1 == to.1 {
             continue;
         }
         let mut from = from;
         // Their steps lie between nodes k0 and k1: they need what those
         // two need.
-        let union: Vec<bool> = (0..slices)
-            .map(|s| need[k0 * slices + s] || need[k1 * slices + s])
-            .collect();
+        span_need.clear();
+        span_need.extend((0..slices).map(|s| need[k0 * slices + s] || need[k1 * slices + s]));
         // Each boundary in turn, from the span's start on: bisect
         // [from, to] for where the reach first changes, add the nodes
         // about it, and go on from there (a light may cross its peak and
@@ -1253,7 +1259,7 @@ fn draw_edge<'a>(
             for t in [lo, hi.0] {
                 let first = node_light.len();
                 node_light.resize(first + slices, SliceLight::default());
-                lighting_at(t, &union, &mut node_light[first..]);
+                lighting_at(t, span_need, &mut node_light[first..]);
                 node_lit.push(true);
                 node_ts.push(t);
             }
