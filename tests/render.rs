@@ -696,20 +696,8 @@ fn render_with_brute_force(
     across: f64,
     corners: bool,
 ) -> (edgeflux::render::Frame, Vec<f64>, Vec<bool>) {
-    use edgeflux::render::scene::build;
     use edgeflux::shade::principled::Model;
-    let loaded = edgeflux::load(file, &ReadOptions::default()).unwrap();
-    let options = RenderOptions {
-        width: w,
-        height: h,
-        quiet: true,
-        ..Default::default()
-    };
-    let frame = render(&loaded, &options).unwrap();
-    let stored = edgeflux::stored::read_stored(&loaded.document)
-        .unwrap()
-        .expect("an annotated file");
-    let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    let (frame, scene) = render_and_scene(file, w, h);
     use edgeflux::edge_pass::brute;
     let (truth, keep) = if corners {
         (
@@ -987,11 +975,34 @@ fn corners_are_rolling_ball_patches() {
 /// The scene of an annotated file, at 64 × 48 from its first camera: what
 /// the corner tests read (its edges and corners, not its pixels).
 fn small_scene(file: &std::path::Path) -> edgeflux::render::scene::Scene {
+    scene_at(file, 64, 48)
+}
+
+/// An annotated file's scene for a w × h frame through its first camera.
+fn scene_at(file: &std::path::Path, w: usize, h: usize) -> edgeflux::render::scene::Scene {
     let loaded = edgeflux::load(file, &ReadOptions::default()).unwrap();
     let stored = edgeflux::stored::read_stored(&loaded.document)
         .unwrap()
         .expect("an annotated file");
-    edgeflux::render::scene::build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap()
+    edgeflux::render::scene::build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap()
+}
+
+/// An annotated file rendered at w × h (quietly, default settings), and
+/// its scene for that frame.
+fn render_and_scene(
+    file: &std::path::Path,
+    w: usize,
+    h: usize,
+) -> (edgeflux::render::Frame, edgeflux::render::scene::Scene) {
+    let loaded = edgeflux::load(file, &ReadOptions::default()).unwrap();
+    let options = RenderOptions {
+        width: w,
+        height: h,
+        quiet: true,
+        ..Default::default()
+    };
+    let frame = render(&loaded, &options).unwrap();
+    (frame, scene_at(file, w, h))
 }
 
 /// Every kind of corner where three 90° fillets meet, on a plate with a
@@ -1164,7 +1175,7 @@ fn shadowed_edge_against_brute_force(
     on_edge: impl Fn(glam::DVec3) -> bool,
 ) -> (f64, f64, usize, usize, usize) {
     use edgeflux::edge_pass::{brute, cutaway::CutAway};
-    use edgeflux::render::{bvh::Bvh, scene::build};
+    use edgeflux::render::bvh::Bvh;
     use edgeflux::shade::principled::Model;
     let dir = tempfile::tempdir().unwrap();
     let options = edgeflux::AnnotateOptions {
@@ -1173,21 +1184,7 @@ fn shadowed_edge_against_brute_force(
     };
     let annotated = write_annotated(dir.path(), &spec.name, spec, &options);
     let (w, h) = (320usize, 240usize);
-    let loaded = edgeflux::load(&annotated, &ReadOptions::default()).unwrap();
-    let frame = render(
-        &loaded,
-        &RenderOptions {
-            width: w,
-            height: h,
-            quiet: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let stored = edgeflux::stored::read_stored(&loaded.document)
-        .unwrap()
-        .expect("an annotated file");
-    let scene = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    let (frame, scene) = render_and_scene(&annotated, w, h);
     let edge = scene
         .edges
         .iter()
@@ -1198,7 +1195,7 @@ fn shadowed_edge_against_brute_force(
     // edge integrated.
     let bvh = Bvh::build(&scene.positions, &scene.triangles);
     let occluders = CutAway::new(&scene, &bvh);
-    let mut alone = build(&loaded, Some(&stored), &CameraChoice::First, w, h).unwrap();
+    let mut alone = scene_at(&annotated, w, h);
     alone.edges = vec![edge.clone()];
     let truth = brute::specular_image_shadowed(&alone, Model::Principled, 40.0, 400.0, &occluders);
     // (The trims come from every edge at the vertices, so the mask from
