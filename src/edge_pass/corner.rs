@@ -44,10 +44,7 @@ use rayon::prelude::*;
 use std::cell::Cell;
 
 use super::cutaway::CutAway;
-use super::splat::{
-    face_b_normal, hidden_behind, visible_beside_remembering, EdgeSplats, EndsByVertex, Splat,
-    NOT_SEEN,
-};
+use super::splat::{face_b_normal, hidden_behind, EdgeSplats, EndsByVertex, Splat, NOT_SEEN};
 use crate::render::coverage::{area, HalfPlane, Polygon};
 use crate::render::face::FaceBuffers;
 use crate::render::scene::{Camera, Light, Scene, WorldEdge};
@@ -95,7 +92,7 @@ pub struct Corner {
 }
 
 impl Corner {
-    /// The patch's own faces, as [`visible_beside_remembering`] takes them.
+    /// The patch's own faces, as [`hidden_behind`] takes them.
     fn own(&self) -> [(u32, DVec3); 3] {
         [0, 1, 2].map(|i| (self.tris[i], self.normals[i]))
     }
@@ -588,15 +585,8 @@ pub(super) fn draw_corner(
                 let Some(at) = cam.project(at_uv(u + 0.5 * du, v + 0.5 * du)) else {
                     continue;
                 };
-                if !visible_beside_remembering(
-                    scene,
-                    faces,
-                    &own,
-                    &[],
-                    corner.vertex,
-                    at,
-                    &last_judged,
-                ) {
+                if hidden_behind(scene, faces, &own, &[], corner.vertex, at, &last_judged).is_some()
+                {
                     continue;
                 }
                 let cell = [(u, v), (u + du, v), (u + du, v + du), (u, v + du)]

@@ -529,41 +529,28 @@ pub(crate) fn clip_to_pixels(
     }
 }
 
-/// Edge `e`'s own two faces for [`visible_beside_remembering`]: (triangle id, plane
+/// Edge `e`'s own two faces for [`hidden_behind`]: (triangle id, plane
 /// normal), face A's normal U and face B's N(φ1).
 fn own_faces(e: &WorldEdge) -> [(u32, DVec3); 2] {
     [(e.faces[0], e.u), (e.faces[1], face_b_normal(e))]
 }
 
-/// No triangle judged yet, for [`visible_beside_remembering`].
+/// No triangle judged yet, for [`hidden_behind`].
 pub(super) const NOT_SEEN: (u32, bool) = (u32::MAX, false);
 
-/// Whether a point of a blend (screen position and camera depth `at`) is
-/// visible in the face pass's buffers, beside its own faces `own`
-/// (triangle id, plane normal; every plane passes through `anchor`): the
-/// blend is hidden only when the nearest sample sees a surface that is
-/// neither of them nor coplanar with one (seen from its front) nor one of
-/// the triangles `beside` (which the bevel cuts away there too) and lies
+/// What hides a point of a blend (screen position and camera depth `at`)
+/// in the face pass's buffers, beside its own faces `own` (triangle id,
+/// plane normal; every plane passes through `anchor`): `None` where it is
+/// visible, else the triangle in front of it (`u32::MAX` outside the
+/// frame), for [`super::cutaway::CutAway::seen_past_cut`]. The blend is
+/// hidden only when the nearest sample sees a surface that is neither of
+/// them nor coplanar with one (seen from its front) nor one of the
+/// triangles `beside` (which the bevel cuts away there too) and lies
 /// nearer than the point. `last` remembers the last triangle whose
 /// coplanarity with the own faces was judged, and the verdict (start it
 /// at [`NOT_SEEN`]): the points of one blend, a fraction of a face sample
 /// apart, mostly meet the same triangle. The answer is the same whatever
 /// `last` holds from earlier calls with the same `own` and `anchor`.
-pub(super) fn visible_beside_remembering(
-    scene: &Scene,
-    faces: &FaceBuffers,
-    own: &[(u32, DVec3)],
-    beside: &[u32],
-    anchor: DVec3,
-    at: (f64, f64, f64),
-    last: &Cell<(u32, bool)>,
-) -> bool {
-    hidden_behind(scene, faces, own, beside, anchor, at, last).is_none()
-}
-
-/// [`visible_beside_remembering`] as what hides the point: `None` where
-/// it is visible, else the triangle in front of it (`u32::MAX` outside
-/// the frame), for [`super::cutaway::CutAway::seen_past_cut`].
 pub(super) fn hidden_behind(
     scene: &Scene,
     faces: &FaceBuffers,
@@ -1644,10 +1631,9 @@ mod tests {
                     );
                     let fresh = Cell::new(NOT_SEEN);
                     let plain =
-                        visible_beside_remembering(&scene, &faces, &own, &[], e.p0, at, &fresh);
+                        hidden_behind(&scene, &faces, &own, &[], e.p0, at, &fresh).is_none();
                     let before = last.get();
-                    let kept =
-                        visible_beside_remembering(&scene, &faces, &own, &[], e.p0, at, &last);
+                    let kept = hidden_behind(&scene, &faces, &own, &[], e.p0, at, &last).is_none();
                     assert_eq!(plain, kept, "{name}: edge {} at {at:?}", e.id);
                     total += 1;
                     hidden += usize::from(!plain);
