@@ -25,13 +25,14 @@
 //! triangle (n1, n2, n3) projected centrally onto the sphere: its point p
 //! has N = p/|p| and dΩ = (n_T·p)/|p|³ dA, n_T the flat triangle's unit
 //! normal. Adaptive cubature ([`integrate_over_normals`]): Radon's 7-point
-//! rule of degree 5 on each triangle, split in four until each piece is at
-//! most half a pixel on screen and the pieces' error indicators (the gap
-//! to a degree-2 rule) add up to at most 1e-3 of the totals (an
-//! overestimate: the error measured against closed forms is ≤ 1.1e-6). Each piece is
-//! splatted as a square of its screen size about its centre's projection,
-//! by exact area over the
-//! pixels, where the face pass's buffers show that centre (as for
+//! rule of degree 5 on each triangle and on its four quarters, whose gap
+//! estimates the error; triangles are split in four until each piece is at
+//! most half a pixel on screen, those about each light's lobe until they
+//! are at most four lobe widths across, and then those with the largest
+//! estimates until the estimates add up to at most 1e-3 of the totals (the
+//! error measured against closed forms is ≤ 4.9e-5, with the lobe
+//! anywhere in the patch). Each piece is splatted over its projected
+//! triangle, by exact area over the pixels, where the face pass's buffers show that centre (as for
 //! fillets); lights are tested for shadow once per corner, from the patch
 //! point nearest the lobe's peak.
 //!
@@ -50,16 +51,21 @@ use crate::render::face::FaceBuffers;
 use crate::render::scene::{Camera, Light, Scene, WorldEdge};
 use crate::shade::principled::Prepared;
 
-/// The cubature's target for its error indicators, relative to the
-/// patch's totals. The indicator overestimates: the tests measure errors
-/// of 1.1e-6 at most for this target, inside the 1e-5 that the fillet's
-/// φ-integral is held to.
+/// The cubature's target for its error estimates, relative to the
+/// patch's totals. An estimate is the gap of a coarser sum, so it
+/// overestimates: the tests measure errors of 4.9e-5 at most for this
+/// target, with the lobe anywhere in the patch, and hold them to 1e-4.
+/// (At 1e-4 the sprites cost 3.4 times as much, for errors of 1e-5.)
 const CUBATURE_TOLERANCE: f64 = 1e-3;
 /// Largest piece on screen, in pixels.
 const PIECE_PX: f64 = 0.5;
 /// Largest share of a patch's flux times its piece's size on screen, in
 /// pixels: how far the splat may misplace the flux.
 const SPLAT_TOLERANCE: f64 = 0.003;
+/// Nodes about a lobe's peak are split down to this many lobe widths
+/// across (at 4, the error estimates see a lobe anywhere in a node: the
+/// quarters' points lie at most about a lobe width apart).
+const PEAK_WIDTHS: f64 = 4.0;
 /// Most pieces of one patch.
 const MAX_PIECES: usize = 4096;
 
@@ -536,7 +542,20 @@ pub(super) fn draw_corner(
             let x = centre + sr * n;
             patch_sums(cam, material, &lit, x, n, || cam.area_scale(x) * r * r)
         };
-        let leaves = integrate_over_normals(corner.normals, &integrand, r * px);
+        // The lights' lobes peak where N is their half vector (at the
+        // patch's centre), a lobe width across.
+        let width = match material.model() {
+            crate::shade::principled::Model::Principled => material.alpha().max(1e-3),
+            crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+        };
+        let view = cam.view_direction(centre);
+        let peaks: Vec<(DVec3, f64)> = lit
+            .iter()
+            .filter_map(|light| light.incident(centre))
+            .filter_map(|inc| (inc.to_light + view).try_normalize())
+            .map(|h| (h, width))
+            .collect();
+        let leaves = integrate_over_normals(corner.normals, &integrand, r * px, &peaks);
         // Splat each visible piece in a deterministic order: over its projected
         // triangle, by exact area.
         for (t, s) in &leaves {
@@ -948,6 +967,12 @@ fn spread_triangle(
     }
 }
 
+/// The triangle that four quarters (as `integrate_over_normals` cuts
+/// them) make up.
+fn quarters_union(q: &[[DVec3; 3]; 4]) -> [DVec3; 3] {
+    [q[0][0], q[1][1], q[2][2]]
+}
+
 /// The widest chord of a piece of the normal triangle, on the unit sphere.
 fn widest_chord(t: &[DVec3; 3]) -> f64 {
     let (a, b, c) = (t[0].normalize(), t[1].normalize(), t[2].normalize());
@@ -958,17 +983,26 @@ fn widest_chord(t: &[DVec3; 3]) -> f64 {
 /// `corners`, as pieces (flat triangles of the normals' plane, and their
 /// sums): the flat triangle projected centrally onto the sphere, so that
 /// its point p has N = p/|p| and dΩ = (n_T·p)/|p|³ dA, n_T the flat
-/// triangle's unit normal. Radon's 7-point rule of degree 5 on each
-/// piece, its error indicated by the gap to the degree-2 rule of the
-/// piece's edge midpoints (an overestimate where the integrand is smooth).
-/// Pieces are split in four until each is at most PIECE_PX on screen
-/// (`px` pixels per unit chord); then, while the indicators add up to more
-/// than CUBATURE_TOLERANCE of the totals (quantities 0–5 together, and 6),
-/// the piece with the largest share is split; at most MAX_PIECES.
+/// triangle's unit normal.
+///
+/// Each node of the subdivision is summed twice with Radon's 7-point rule
+/// of degree 5: once whole, and once as the four triangles of its edge
+/// midpoints. The four are its value, and their gap to the whole is its
+/// error estimate (that of the coarser sum, so an overestimate where the
+/// rule converges, by up to 2⁶ for a degree-5 rule; unlike a gap to a
+/// lower-degree rule on other points, it cannot vanish where both rules
+/// miss a lobe between their points). Nodes are split until their
+/// quarters are at most PIECE_PX on screen (`px` pixels per unit chord);
+/// then, while the estimates add up to more than CUBATURE_TOLERANCE of the
+/// totals (quantities 0–5 together, and 6), the node with the largest
+/// share is split; then each node a quarter of which would misplace more
+/// than SPLAT_TOLERANCE pixels of the flux. The pieces are the final
+/// nodes' quarters, at most MAX_PIECES.
 pub fn integrate_over_normals(
     corners: [DVec3; 3],
     integrand: &dyn Fn(DVec3) -> Sums,
     px: f64,
+    peaks: &[(DVec3, f64)],
 ) -> Vec<([DVec3; 3], Sums)> {
     let [n1, n2, n3] = corners;
     let flat_normal = (n2 - n1).cross(n3 - n1).normalize_or_zero();
@@ -984,7 +1018,7 @@ pub fn integrate_over_normals(
         integrand(p / len).map(|v| v * jacobian)
     };
     let rule = radon_rule();
-    let estimate = |t: &[DVec3; 3]| -> (Sums, f64, f64) {
+    let radon = |t: &[DVec3; 3]| -> Sums {
         let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
         let mut sum = [0.0; 7];
         for &(b, w) in &rule {
@@ -993,101 +1027,143 @@ pub fn integrate_over_normals(
                 *s += w * area * fk;
             }
         }
-        let mut low = [0.0; 7];
-        for (p, q) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            let f = per_area(0.5 * (p + q));
-            for (s, fk) in low.iter_mut().zip(f) {
-                *s += area / 3.0 * fk;
-            }
-        }
-        let flux_gap = (0..6).map(|c| sum[c] - low[c]).sum::<f64>().abs();
-        (sum, flux_gap, (sum[6] - low[6]).abs())
+        sum
     };
-    let children = |t: &[DVec3; 3]| -> [[DVec3; 3]; 4] {
+    let quarters = |t: &[DVec3; 3]| -> [[DVec3; 3]; 4] {
         let (a, b, c) = (t[0], t[1], t[2]);
         let (ab, bc, ca) = (0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a));
         [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
     };
     let flux = |s: &Sums| s[0] + s[1] + s[2] + s[3] + s[4] + s[5];
-    struct Piece {
-        tri: [DVec3; 3],
+    struct Node {
+        quarters: [[DVec3; 3]; 4],
+        parts: [Sums; 4],
         sums: Sums,
         flux_gap: f64,
         cover_gap: f64,
     }
-    let make = |tri: [DVec3; 3]| {
-        let (sums, flux_gap, cover_gap) = estimate(&tri);
-        Piece {
-            tri,
+    // A node from its triangle and that triangle's whole sum.
+    let make = |tri: [DVec3; 3], whole: Sums| {
+        let quarters = quarters(&tri);
+        let parts = quarters.map(|q| radon(&q));
+        let sums: Sums = std::array::from_fn(|k| parts.iter().map(|p| p[k]).sum());
+        Node {
+            quarters,
+            parts,
             sums,
-            flux_gap,
-            cover_gap,
+            flux_gap: (flux(&sums) - flux(&whole)).abs(),
+            cover_gap: (sums[6] - whole[6]).abs(),
         }
     };
-    let mut pieces = vec![make(corners)];
-    let mut i = 0;
-    while i < pieces.len() && pieces.len() + 3 <= MAX_PIECES {
-        if px * widest_chord(&pieces[i].tri) > PIECE_PX {
-            let kids = children(&pieces[i].tri);
-            pieces.swap_remove(i);
-            pieces.extend(kids.map(make));
-        } else {
-            i += 1;
-        }
-    }
-    let total_flux: f64 = pieces.iter().map(|p| flux(&p.sums)).sum();
-    let total_cover: f64 = pieces.iter().map(|p| p.sums[6]).sum();
-    let share = |p: &Piece| {
-        let of = |gap: f64, total: f64| if total > 0.0 { gap / total.abs() } else { 0.0 };
-        of(p.flux_gap, total_flux).max(of(p.cover_gap, total_cover))
-    };
-    // A max-heap of (share, index), ties broken by index.
-    let key = |k: usize, p: &Piece| (ordered(share(p)), k);
-    let mut heap: std::collections::BinaryHeap<(u64, usize)> =
-        pieces.iter().enumerate().map(|(k, p)| key(k, p)).collect();
-    let mut gap: f64 = pieces.iter().map(share).sum();
-    let mut split = vec![false; pieces.len()];
-    while gap > CUBATURE_TOLERANCE && pieces.len() + 3 <= MAX_PIECES {
-        let Some((_, k)) = heap.pop() else {
-            break;
-        };
-        gap -= share(&pieces[k]);
+    // Node k split: its quarters become nodes (appended), it is flagged.
+    let split_node = |nodes: &mut Vec<Node>, split: &mut Vec<bool>, k: usize| {
         split[k] = true;
-        for tri in children(&pieces[k].tri) {
-            let p = make(tri);
-            gap += share(&p);
-            heap.push(key(pieces.len(), &p));
-            pieces.push(p);
+        for q in 0..4 {
+            let (tri, whole) = (nodes[k].quarters[q], nodes[k].parts[q]);
+            nodes.push(make(tri, whole));
             split.push(false);
         }
-    }
-    // A piece is splatted as if its flux were spread evenly over it, which
-    // misplaces it by up to about its size: split the pieces whose share of
-    // the flux times their size on screen exceeds SPLAT_TOLERANCE pixels.
-    let misplaced = |p: &Piece| {
-        let f = if total_flux > 0.0 {
-            (flux(&p.sums) / total_flux).abs()
-        } else {
-            0.0
-        };
-        f * px * widest_chord(&p.tri)
     };
+    // Room for one more split: every leaf node holds four pieces.
+    let leaves = |split: &[bool]| split.iter().filter(|&&s| !s).count();
+    let room = |split: &[bool]| 4 * (leaves(split) + 3) <= MAX_PIECES;
+    let mut nodes = vec![make(corners, radon(&corners))];
+    let mut split = vec![false];
     let mut k = 0;
-    while k < pieces.len() && pieces.len() + 3 <= MAX_PIECES {
-        if !split[k] && misplaced(&pieces[k]) > SPLAT_TOLERANCE {
-            split[k] = true;
-            for tri in children(&pieces[k].tri) {
-                pieces.push(make(tri));
-                split.push(false);
-            }
+    while k < nodes.len() && room(&split) {
+        if !split[k] && px * widest_chord(&nodes[k].quarters[0]) > PIECE_PX {
+            split_node(&mut nodes, &mut split, k);
         }
         k += 1;
     }
-    pieces
+    // About each lobe's peak (unit normal, angular width), nodes wider
+    // than the lobe are split: a lobe narrower than a node's rule's point
+    // spacing can fall between all its points (and its quarters'), where
+    // no estimate sees it.
+    let near_peak = |n: &Node| {
+        let tri = quarters_union(&n.quarters);
+        let centre = ((tri[0] + tri[1] + tri[2]) / 3.0).normalize();
+        let chord = widest_chord(&tri);
+        peaks
+            .iter()
+            .any(|&(h, width)| chord > PEAK_WIDTHS * width && (centre - h).length() < chord + width)
+    };
+    let mut k = 0;
+    while k < nodes.len() && room(&split) {
+        if !split[k] && near_peak(&nodes[k]) {
+            split_node(&mut nodes, &mut split, k);
+        }
+        k += 1;
+    }
+    let unsplit = |nodes: &[Node], split: &[bool]| -> Vec<usize> {
+        (0..nodes.len()).filter(|&k| !split[k]).collect()
+    };
+    let live = unsplit(&nodes, &split);
+    // The totals and the estimates' sums, kept up to date as nodes split
+    // (a lobe between the first rule's points makes the first totals far
+    // off); the heap orders the nodes by their shares of the first totals.
+    let mut total_flux: f64 = live.iter().map(|&k| flux(&nodes[k].sums)).sum();
+    let mut total_cover: f64 = live.iter().map(|&k| nodes[k].sums[6]).sum();
+    let mut flux_gaps: f64 = live.iter().map(|&k| nodes[k].flux_gap).sum();
+    let mut cover_gaps: f64 = live.iter().map(|&k| nodes[k].cover_gap).sum();
+    let (order_flux, order_cover) = (total_flux.abs(), total_cover.abs());
+    let share = |n: &Node| {
+        let of = |gap: f64, total: f64| if total > 0.0 { gap / total } else { 0.0 };
+        of(n.flux_gap, order_flux).max(of(n.cover_gap, order_cover))
+    };
+    // A max-heap of (share, index), ties broken by index.
+    let key = |k: usize, n: &Node| (ordered(share(n)), k);
+    let mut heap: std::collections::BinaryHeap<(u64, usize)> =
+        live.iter().map(|&k| key(k, &nodes[k])).collect();
+    let converged = |gaps: f64, total: f64| gaps <= CUBATURE_TOLERANCE * total.abs();
+    while !(converged(flux_gaps, total_flux) && converged(cover_gaps, total_cover)) && room(&split)
+    {
+        let Some((_, k)) = heap.pop() else {
+            break;
+        };
+        let (old_flux, old_cover) = (flux(&nodes[k].sums), nodes[k].sums[6]);
+        flux_gaps -= nodes[k].flux_gap;
+        cover_gaps -= nodes[k].cover_gap;
+        let first = nodes.len();
+        split_node(&mut nodes, &mut split, k);
+        total_flux -= old_flux;
+        total_cover -= old_cover;
+        for (j, n) in nodes.iter().enumerate().skip(first) {
+            total_flux += flux(&n.sums);
+            total_cover += n.sums[6];
+            flux_gaps += n.flux_gap;
+            cover_gaps += n.cover_gap;
+            heap.push(key(j, n));
+        }
+    }
+    // A piece is splatted as if its flux were spread evenly over it, which
+    // misplaces it by up to about its size: split the nodes a quarter of
+    // which carries a share of the flux times its size on screen over
+    // SPLAT_TOLERANCE pixels.
+    let misplaced = |n: &Node| {
+        (0..4)
+            .map(|q| {
+                let f = if total_flux > 0.0 {
+                    (flux(&n.parts[q]) / total_flux).abs()
+                } else {
+                    0.0
+                };
+                f * px * widest_chord(&n.quarters[q])
+            })
+            .fold(0.0, f64::max)
+    };
+    let mut k = 0;
+    while k < nodes.len() && room(&split) {
+        if !split[k] && misplaced(&nodes[k]) > SPLAT_TOLERANCE {
+            split_node(&mut nodes, &mut split, k);
+        }
+        k += 1;
+    }
+    nodes
         .iter()
         .zip(&split)
         .filter(|(_, &s)| !s)
-        .map(|(p, _)| (p.tri, p.sums))
+        .flat_map(|(n, _)| n.quarters.into_iter().zip(n.parts))
         .collect()
 }
 
@@ -1099,6 +1175,7 @@ fn ordered(x: f64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn totals(leaves: &[([DVec3; 3], Sums)]) -> Sums {
         let mut t = [0.0; 7];
@@ -1114,9 +1191,8 @@ mod tests {
     /// forms: Van Oosterom and Strackee's tan(Ω/2) = |a·(b×c)| /
     /// (1 + a·b + b·c + c·a), and Lambert's ∫ N dΩ = ½ Σ θ_ij û_ij over the
     /// edges, θ_ij the arc and û_ij the inward unit normal of its great
-    /// circle (the polygon formula of irradiance). The cubature's
-    /// indicators overestimate the error: measured within 1.1e-6, held to
-    /// 1e-5 (the fillet's φ-integral's bound).
+    /// circle (the polygon formula of irradiance). Measured within 6.2e-9,
+    /// held to 1e-5 (the fillet's φ-integral's bound).
     #[test]
     fn solid_angle_and_projected_area_match_closed_forms() {
         let v = DVec3::new(0.3, 0.5, 0.8).normalize();
@@ -1128,8 +1204,12 @@ mod tests {
                 DVec3::new(0.1, 0.2, 1.0).normalize(),
             ],
         ] {
-            let leaves =
-                integrate_over_normals(corners, &|n| [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, n.dot(v)], 1.0);
+            let leaves = integrate_over_normals(
+                corners,
+                &|n| [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, n.dot(v)],
+                1.0,
+                &[],
+            );
             let t = totals(&leaves);
             let [a, b, c] = corners;
             let omega =
@@ -1153,7 +1233,7 @@ mod tests {
 
     /// A sharp GGX lobe peaked at a shared corner of four triangles that
     /// tile the hemisphere about its axis: ∫ D(N·H)(N·H) dΩ = 1 (the
-    /// distribution's normalisation). Measured within 7.8e-7 at α 0.02,
+    /// distribution's normalisation). Measured within 1.5e-6 at α 0.02,
     /// 0.09 and 0.5; held to 1e-5.
     #[test]
     fn ggx_lobe_at_a_corner_integrates_to_one() {
@@ -1177,10 +1257,59 @@ mod tests {
                     [rim[k], rim[(k + 1) % 4], h],
                     &lobe,
                     1.0,
+                    &[(h, alpha)],
                 ))[0];
             }
             eprintln!("α {alpha}: ∫ D (N·H) dΩ − 1 = {:+.2e}", total - 1.0);
             assert!((total - 1.0).abs() < 1e-5, "α {alpha}: {total}");
+        }
+    }
+
+    /// A GGX lobe anywhere in a spherical triangle: the sphere's eight
+    /// octants, with the half vector at an octant's centre (where a lobe
+    /// narrower than the first rule's spacing falls between its points),
+    /// at a general point, near an edge and near a corner. ∫ D(N·H)(N·H) dΩ
+    /// = 1 and ∫ max(N·V, 0) dΩ = π over the sphere. Measured within
+    /// 4.9e-5 (α 0.02), 2.3e-5 (α 0.09) and 2.3e-5 (α 0.3); held to 1e-4,
+    /// the corner sprites' bound (CUBATURE_TOLERANCE). The cubature this
+    /// replaced (error indicated by a degree-2 rule on the edge midpoints)
+    /// was off by 1.2e-2 with a lobe of α 0.02 at the octant's centre, and
+    /// without the splits about the peak the near-corner lobe is off by
+    /// 8e-4.
+    #[test]
+    fn ggx_lobe_anywhere_in_an_octant_integrates_to_one() {
+        use crate::shade::ggx::distribution;
+        let v = DVec3::new(-0.2, 0.4, 0.9).normalize();
+        for alpha in [0.02, 0.09, 0.3] {
+            for h in [
+                DVec3::ONE,
+                DVec3::new(0.3, 0.5, 0.8),
+                DVec3::new(0.71, 0.71, 0.06),
+                DVec3::new(0.96, 0.16, 0.21),
+            ] {
+                let h = h.normalize();
+                let lobe = |n: DVec3| {
+                    let c = n.dot(h);
+                    let d = if c > 0.0 {
+                        distribution(c, alpha) * c
+                    } else {
+                        0.0
+                    };
+                    [d, 0.0, 0.0, 0.0, 0.0, 0.0, n.dot(v).max(0.0)]
+                };
+                let (mut lobe_total, mut cover_total) = (0.0, 0.0);
+                for octant in 0..8 {
+                    let sign = |bit: usize| if octant & (1 << bit) != 0 { -1.0 } else { 1.0 };
+                    let corners = [DVec3::X * sign(0), DVec3::Y * sign(1), DVec3::Z * sign(2)];
+                    let t = totals(&integrate_over_normals(corners, &lobe, 0.1, &[(h, alpha)]));
+                    lobe_total += t[0];
+                    cover_total += t[6];
+                }
+                let (e_lobe, e_cover) = (lobe_total - 1.0, cover_total / PI - 1.0);
+                eprintln!("α {alpha} H {h:.2}: ∫ D (N·H) dΩ − 1 = {e_lobe:+.2e}, ∫ N·V dΩ / π − 1 = {e_cover:+.2e}");
+                assert!(e_lobe.abs() < 1e-4, "α {alpha}, H {h}: {lobe_total}");
+                assert!(e_cover.abs() < 1e-4, "α {alpha}, H {h}: {cover_total}");
+            }
         }
     }
 }
