@@ -8,7 +8,11 @@
 #     pixel (render time with its BVH build, not the import, from
 #     plugins/blender/bench_cycles.py).
 #  B. The edge pass alone at 1920×1080 on assemblies with about 20k and
-#     200k feature edges.
+#     200k feature edges: annotated with the defaults (every fillet clamped
+#     to its faces, so no two meet in one radius and no corner is drawn),
+#     and with one machined edge break, --radius 0.005 (a tenth of the
+#     gears' module; about 0.1 px, with a corner patch wherever three
+#     fillets meet).
 #  C. Equal error: for each comparison scene, the per-pixel relative RMSE of
 #     our edge layer against the committed Cycles reference, and the samples
 #     at which Cycles' own render of the bevelled mesh (another seed) is as
@@ -36,6 +40,13 @@ assembly() {
   "$bin" fixtures "$work" --assembly "$n" >/dev/null
   "$bin" annotate -q "$work/assembly_$n.glb" -o "$work/assembly_${n}.annotated.glb"
 }
+# The same assembly with one edge break everywhere: assembly_N.r0.005.annotated.glb.
+assembly_broken() {
+  local n=$1
+  assembly "$n"
+  [ -f "$work/assembly_${n}.r0.005.annotated.glb" ] && return
+  "$bin" annotate -q "$work/assembly_$n.glb" -o "$work/assembly_${n}.r0.005.annotated.glb" --radius 0.005
+}
 cycles_face() { # scene → "seconds_at_1spp seconds_at_16spp"
   "$EDGEFLUX_BPY_PYTHON" plugins/blender/bench_cycles.py "$1" --width 1920 --height 1080 --spp 1 --spp 16 2>/dev/null \
     | sed -n 's/^EDGEFLUX-JSON //p' \
@@ -61,15 +72,23 @@ if [[ " $parts " == *" A "* ]]; then
 fi
 
 if [[ " $parts " == *" B "* ]]; then
-  printf "\nB. edge pass, 1920×1080, 4 lights\n%-10s %8s %9s\n" triangles edges edges_s
+  printf "\nB. edge pass, 1920×1080, 4 lights\n%-10s %-10s %8s %8s %9s\n" triangles radius edges corners edges_s
   for n in 34000 340000; do
-    assembly "$n"
-    scene="$work/assembly_${n}.annotated.glb"
-    out=$("$bin" render "$scene" -o "$work/b.exr" --width 1920 --height 1080)
-    read -r total faces edges < <(echo "$out" | times_of)
-    count=$(echo "$out" | sed -n 's/.* triangles, \([0-9]*\) edges.*/\1/p')
-    printf "%-10s %8s %9s\n" "$n" "$count" "$edges"
-    row "B,${count}_edges,$edges,,,edge pass only; total $total s"
+    assembly_broken "$n"
+    for radius in default 0.005; do
+      scene="$work/assembly_${n}.annotated.glb"
+      [ "$radius" = default ] || scene="$work/assembly_${n}.r${radius}.annotated.glb"
+      out=$("$bin" render "$scene" -o "$work/b.exr" --width 1920 --height 1080)
+      read -r total faces edges < <(echo "$out" | times_of)
+      count=$(echo "$out" | sed -n 's/.* triangles, \([0-9]*\) edges.*/\1/p')
+      corners=$(echo "$out" | sed -n 's/.* in view), \([0-9]*\) corner.*/\1/p')
+      printf "%-10s %-10s %8s %8s %9s\n" "$n" "$radius" "$count" "$corners" "$edges"
+      if [ "$radius" = default ]; then
+        row "B,${count}_edges,$edges,,,edge pass only; total $total s"
+      else
+        row "B,${count}_edges_radius_${radius},$edges,,,edge pass only; $corners corners; total $total s"
+      fi
+    done
   done
 fi
 

@@ -723,9 +723,11 @@ fn render_with_brute_force(
 /// corner patches on every pixel, the brute force cutting the fillets back
 /// as the edge pass does and sampling each patch's sphere
 /// ([`edgeflux::edge_pass::brute::specular_image_with_corners`]): measured
-/// 3e-5 and 0.52% (cube), 2e-5 and 0.46% (sub-pixel box); the cube's rest
+/// 3e-5 and 0.55% (cube), 2e-5 and 0.47% (sub-pixel box); the cube's rest
 /// is its brightest corner glints, about 1% off in a few pixels, where the
-/// pieces' flux is spread evenly over each piece's projection. The brute
+/// pieces' flux is spread evenly over each piece's projection (0.52% and
+/// 0.46% with the finer pieces that the cubature's cruder error indicator
+/// used to leave, before 2026-12-22). The brute
 /// force's own discretisation of the fillets (40 elements per pixel along
 /// the edge, each spread by exact length, and 100 per pixel across)
 /// changes neither figure when refined.

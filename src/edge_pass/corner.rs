@@ -277,6 +277,18 @@ impl Saddle {
         self.axis + sr * (2.0 - t.cos()) * self.h(psi) - sr * t.sin() * self.up
     }
 
+    /// X(ψ, t) and N(ψ, t) together (each sine and cosine taken once).
+    pub fn point_and_normal(&self, psi: f64, t: f64) -> (DVec3, DVec3) {
+        let (sin_p, cos_p) = psi.sin_cos();
+        let (sin_t, cos_t) = t.sin_cos();
+        let h = cos_p * self.start + sin_p * self.across;
+        let sr = self.sign * self.radius;
+        (
+            self.axis + sr * (2.0 - cos_t) * h - sr * sin_t * self.up,
+            cos_t * h + sin_t * self.up,
+        )
+    }
+
     /// dA / (dψ dt) at t.
     pub fn area_element(&self, t: f64) -> f64 {
         self.radius * self.radius * (2.0 - t.cos())
@@ -486,9 +498,24 @@ pub(super) fn draw_corner(
         hidden_behind(scene, faces, &own, &[], corner.vertex, at, &last_judged)
             .is_none_or(|tri| occluders.seen_past_cut(scene, tri, at, &corner.tris))
     };
+    // The lights' lobes peak where N is their half vector (at the
+    // patch's centre), a lobe width across.
+    let width = match material.model() {
+        crate::shade::principled::Model::Principled => material.alpha().max(1e-3),
+        crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+    };
+    let view = cam.view_direction(centre);
+    let peaks_of = |lit: &[&Light]| -> Vec<(DVec3, f64)> {
+        lit.iter()
+            .filter_map(|light| light.incident(centre))
+            .filter_map(|inc| (inc.to_light + view).try_normalize())
+            .map(|h| (h, width))
+            .collect()
+    };
     if let Some(saddle) = &corner.saddle {
         let lit = saddle_lights(scene, occluders, corner, saddle);
-        draw_saddle(cam, material, saddle, &lit, px, &seen, &mut out);
+        let peaks = peaks_of(&lit);
+        draw_saddle(cam, material, saddle, &lit, &peaks, px, &seen, &mut out);
     } else {
         // X = C + s r N, s = −1 for three coves.
         let sr = if corner.concave { -r } else { r };
@@ -542,20 +569,7 @@ pub(super) fn draw_corner(
             let x = centre + sr * n;
             patch_sums(cam, material, &lit, x, n, || cam.area_scale(x) * r * r)
         };
-        // The lights' lobes peak where N is their half vector (at the
-        // patch's centre), a lobe width across.
-        let width = match material.model() {
-            crate::shade::principled::Model::Principled => material.alpha().max(1e-3),
-            crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
-        };
-        let view = cam.view_direction(centre);
-        let peaks: Vec<(DVec3, f64)> = lit
-            .iter()
-            .filter_map(|light| light.incident(centre))
-            .filter_map(|inc| (inc.to_light + view).try_normalize())
-            .map(|h| (h, width))
-            .collect();
-        let leaves = integrate_over_normals(corner.normals, &integrand, r * px, &peaks);
+        let leaves = integrate_over_normals(corner.normals, &integrand, r * px, &peaks_of(&lit));
         // Splat each visible piece in a deterministic order: over its projected
         // triangle, by exact area.
         for (t, s) in &leaves {
@@ -745,149 +759,51 @@ fn lights_reaching<'a>(
         .collect()
 }
 
-/// Gauss–Legendre nodes and weights on [0, 1]: 2 and 3 points.
-const GAUSS2: [(f64, f64); 2] = [
-    (0.211_324_865_405_187_1, 0.5),
-    (0.788_675_134_594_812_9, 0.5),
-];
+/// Gauss–Legendre nodes and weights on [0, 1], 3 points.
 const GAUSS3: [(f64, f64); 3] = [
     (0.112_701_665_379_258_3, 5.0 / 18.0),
     (0.5, 8.0 / 18.0),
     (0.887_298_334_620_741_7, 5.0 / 18.0),
 ];
 
-/// A cell [ψ0, ψ1] × [t0, t1] of a saddle's parameters and its sums.
-struct Cell2 {
-    psi: [f64; 2],
-    t: [f64; 2],
-    sums: Sums,
-    gap: f64,
-}
-
 /// Draw a saddle patch ([`Saddle`]): its parameter rectangle
 /// [0, θ] × [0, π/2] integrated by the 3 × 3 Gauss–Legendre product rule
-/// (degree 5) on cells no larger than PIECE_PX on screen, the cell with
-/// the largest gap to the 2 × 2 rule split in four while the gaps add up
-/// to more than CUBATURE_TOLERANCE of the totals, and cells whose share of
-/// the flux times their size exceeds SPLAT_TOLERANCE split too (as
-/// [`integrate_over_normals`] does on the sphere). Each cell visible at
-/// its centre is splatted over its projected quadrilateral by exact area.
+/// (degree 5), refined by [`adaptive_cubature`] as the sphere patches are,
+/// about `peaks` (the lights' lobes). Each cell visible at its centre is
+/// splatted over its projected quadrilateral by exact area.
+#[allow(clippy::too_many_arguments)]
 fn draw_saddle(
     cam: &Camera,
     material: &Prepared,
     saddle: &Saddle,
     lit: &[&Light],
+    peaks: &[(DVec3, f64)],
     px: f64,
     seen: &dyn Fn((f64, f64, f64)) -> bool,
     out: &mut EdgeSplats,
 ) {
     let r = saddle.radius;
     let at = |psi: f64, t: f64| {
-        patch_sums(
-            cam,
-            material,
-            lit,
-            saddle.point(psi, t),
-            saddle.normal(psi, t),
-            || cam.area_scale(saddle.point(psi, t)) * saddle.area_element(t),
-        )
+        let (x, n) = saddle.point_and_normal(psi, t);
+        patch_sums(cam, material, lit, x, n, || {
+            cam.area_scale(x) * saddle.area_element(t)
+        })
     };
-    let rule = |psi: [f64; 2], t: [f64; 2], nodes: &[(f64, f64)]| {
-        let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
-        let mut sum = [0.0; 7];
-        for &(a, wa) in nodes {
-            for &(b, wb) in nodes {
-                let f = at(psi[0] + a * dp, t[0] + b * dt);
-                for (s, fk) in sum.iter_mut().zip(f) {
-                    *s += wa * wb * dp * dt * fk;
-                }
-            }
-        }
-        sum
-    };
-    let flux = |s: &Sums| s[0] + s[1] + s[2] + s[3] + s[4] + s[5];
-    let make = |psi: [f64; 2], t: [f64; 2]| {
-        let (sums, low) = (rule(psi, t, &GAUSS3), rule(psi, t, &GAUSS2));
-        let flux_gap = (0..6).map(|c| sums[c] - low[c]).sum::<f64>().abs();
-        Cell2 {
-            psi,
-            t,
-            sums,
-            gap: flux_gap.max((sums[6] - low[6]).abs()),
-        }
-    };
-    // The cell's size on screen: its sides, 2r dψ at most across and r dt
-    // down.
-    let size = |c: &Cell2| px * r * (2.0 * (c.psi[1] - c.psi[0])).max(c.t[1] - c.t[0]);
-    let quarter = |c: &Cell2| -> [Cell2; 4] {
-        let (pm, tm) = (0.5 * (c.psi[0] + c.psi[1]), 0.5 * (c.t[0] + c.t[1]));
-        [
-            make([c.psi[0], pm], [c.t[0], tm]),
-            make([pm, c.psi[1]], [c.t[0], tm]),
-            make([c.psi[0], pm], [tm, c.t[1]]),
-            make([pm, c.psi[1]], [tm, c.t[1]]),
-        ]
-    };
-    let n_psi = ((px * r * 2.0 * saddle.sweep / PIECE_PX).ceil() as usize).clamp(1, 32);
-    let n_t = ((px * r * std::f64::consts::FRAC_PI_2 / PIECE_PX).ceil() as usize).clamp(1, 32);
-    let mut cells = Vec::with_capacity(n_psi * n_t);
-    for i in 0..n_psi {
-        for j in 0..n_t {
-            let psi = [i, i + 1].map(|k| saddle.sweep * k as f64 / n_psi as f64);
-            let t = [j, j + 1].map(|k| std::f64::consts::FRAC_PI_2 * k as f64 / n_t as f64);
-            cells.push(make(psi, t));
-        }
-    }
-    let total_flux: f64 = cells.iter().map(|c| flux(&c.sums)).sum();
-    let total_cover: f64 = cells.iter().map(|c| c.sums[6]).sum();
-    let scale = (total_flux.abs() + total_cover.abs()).max(1e-300);
-    let mut split = vec![false; cells.len()];
-    let mut gap: f64 = cells.iter().map(|c| c.gap).sum();
-    while gap > CUBATURE_TOLERANCE * scale && cells.len() + 4 <= MAX_PIECES {
-        let Some(k) = (0..cells.len())
-            .filter(|&k| !split[k])
-            .max_by(|&a, &b| cells[a].gap.total_cmp(&cells[b].gap))
-        else {
-            break;
-        };
-        gap -= cells[k].gap;
-        split[k] = true;
-        for c in quarter(&cells[k]) {
-            gap += c.gap;
-            cells.push(c);
-            split.push(false);
-        }
-    }
-    let mut k = 0;
-    while k < cells.len() && cells.len() + 4 <= MAX_PIECES {
-        let share = if total_flux > 0.0 {
-            (flux(&cells[k].sums) / total_flux).abs()
-        } else {
-            0.0
-        };
-        if !split[k] && share * size(&cells[k]) > SPLAT_TOLERANCE {
-            split[k] = true;
-            for c in quarter(&cells[k]) {
-                cells.push(c);
-                split.push(false);
-            }
-        }
-        k += 1;
-    }
+    let root = ([0.0, saddle.sweep], [0.0, std::f64::consts::FRAC_PI_2]);
+    let cells = saddle_cubature(saddle, root, &at, px * r, peaks);
     let screen = |psi: f64, t: f64| cam.project(saddle.point(psi, t)).map(|p| [p.0, p.1]);
-    for (c, _) in cells.iter().zip(&split).filter(|(_, &s)| !s) {
-        let s = c.sums;
+    for ((psi, t), s) in cells {
         if s.iter().all(|&v| v == 0.0) {
             continue;
         }
-        let (pm, tm) = (0.5 * (c.psi[0] + c.psi[1]), 0.5 * (c.t[0] + c.t[1]));
+        let (pm, tm) = (0.5 * (psi[0] + psi[1]), 0.5 * (t[0] + t[1]));
         let Some(centre) = cam.project(saddle.point(pm, tm)) else {
             continue;
         };
         if !seen(centre) {
             continue;
         }
-        let quad = [(0, 0), (1, 0), (1, 1), (0, 1)].map(|(i, j)| screen(c.psi[i], c.t[j]));
+        let quad = [(0, 0), (1, 0), (1, 1), (0, 1)].map(|(i, j)| screen(psi[i], t[j]));
         let [Some(q0), Some(q1), Some(q2), Some(q3)] = quad else {
             continue;
         };
@@ -902,6 +818,48 @@ fn draw_saddle(
             });
         }
     }
+}
+
+/// ∫∫ `integrand`(ψ, t) dψ dt over a saddle's parameter rectangle `root`:
+/// the 3 × 3 Gauss–Legendre product rule (degree 5), refined by
+/// [`adaptive_cubature`] with cells' sizes on screen from `px_r` (pixels
+/// per unit length times the radius: a cell's sides are at most 2r dψ
+/// across and r dt down) and their widths in normals (dψ at most across,
+/// as cos t ≤ 1, and dt down).
+pub fn saddle_cubature(
+    saddle: &Saddle,
+    root: Rect,
+    integrand: &dyn Fn(f64, f64) -> Sums,
+    px_r: f64,
+    peaks: &[(DVec3, f64)],
+) -> Vec<(Rect, Sums)> {
+    let rule = |&(psi, t): &Rect| {
+        let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
+        let mut sum = [0.0; 7];
+        for &(a, wa) in &GAUSS3 {
+            for &(b, wb) in &GAUSS3 {
+                let f = integrand(psi[0] + a * dp, t[0] + b * dt);
+                for (s, fk) in sum.iter_mut().zip(f) {
+                    *s += wa * wb * dp * dt * fk;
+                }
+            }
+        }
+        sum
+    };
+    let size_px = |&(psi, t): &Rect| px_r * (2.0 * (psi[1] - psi[0])).max(t[1] - t[0]);
+    let normals = |&(psi, t): &Rect| {
+        let centre = saddle.normal(0.5 * (psi[0] + psi[1]), 0.5 * (t[0] + t[1]));
+        (centre, (psi[1] - psi[0]).hypot(t[1] - t[0]))
+    };
+    adaptive_cubature(
+        root,
+        &Cubature {
+            rule: &rule,
+            size_px: &size_px,
+            normals: &normals,
+            peaks,
+        },
+    )
 }
 
 /// Add the share `f` of a patch piece's sums `s` to `pixel`.
@@ -967,12 +925,6 @@ fn spread_triangle(
     }
 }
 
-/// The triangle that four quarters (as `integrate_over_normals` cuts
-/// them) make up.
-fn quarters_union(q: &[[DVec3; 3]; 4]) -> [DVec3; 3] {
-    [q[0][0], q[1][1], q[2][2]]
-}
-
 /// The widest chord of a piece of the normal triangle, on the unit sphere.
 fn widest_chord(t: &[DVec3; 3]) -> f64 {
     let (a, b, c) = (t[0].normalize(), t[1].normalize(), t[2].normalize());
@@ -983,21 +935,9 @@ fn widest_chord(t: &[DVec3; 3]) -> f64 {
 /// `corners`, as pieces (flat triangles of the normals' plane, and their
 /// sums): the flat triangle projected centrally onto the sphere, so that
 /// its point p has N = p/|p| and dΩ = (n_T·p)/|p|³ dA, n_T the flat
-/// triangle's unit normal.
-///
-/// Each node of the subdivision is summed twice with Radon's 7-point rule
-/// of degree 5: once whole, and once as the four triangles of its edge
-/// midpoints. The four are its value, and their gap to the whole is its
-/// error estimate (that of the coarser sum, so an overestimate where the
-/// rule converges, by up to 2⁶ for a degree-5 rule; unlike a gap to a
-/// lower-degree rule on other points, it cannot vanish where both rules
-/// miss a lobe between their points). Nodes are split until their
-/// quarters are at most PIECE_PX on screen (`px` pixels per unit chord);
-/// then, while the estimates add up to more than CUBATURE_TOLERANCE of the
-/// totals (quantities 0–5 together, and 6), the node with the largest
-/// share is split; then each node a quarter of which would misplace more
-/// than SPLAT_TOLERANCE pixels of the flux. The pieces are the final
-/// nodes' quarters, at most MAX_PIECES.
+/// triangle's unit normal. Radon's 7-point rule of degree 5, refined by
+/// [`adaptive_cubature`] (`px` pixels per unit chord; `peaks` the lights'
+/// lobes, unit normal and angular width).
 pub fn integrate_over_normals(
     corners: [DVec3; 3],
     integrand: &dyn Fn(DVec3) -> Sums,
@@ -1029,25 +969,91 @@ pub fn integrate_over_normals(
         }
         sum
     };
-    let quarters = |t: &[DVec3; 3]| -> [[DVec3; 3]; 4] {
-        let (a, b, c) = (t[0], t[1], t[2]);
+    let normals = |t: &[DVec3; 3]| ((t[0] + t[1] + t[2]).normalize(), widest_chord(t));
+    adaptive_cubature(
+        corners,
+        &Cubature {
+            rule: &radon,
+            size_px: &|t| px * widest_chord(t),
+            normals: &normals,
+            peaks,
+        },
+    )
+}
+
+/// A region of a patch's parameter domain that splits in four: a flat
+/// triangle of normals (split at its edges' midpoints) or a rectangle of
+/// a saddle's (ψ, t) (split at its middle).
+trait Region: Copy {
+    fn quarters(&self) -> [Self; 4];
+}
+
+impl Region for [DVec3; 3] {
+    fn quarters(&self) -> [Self; 4] {
+        let [a, b, c] = *self;
         let (ab, bc, ca) = (0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a));
         [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]
-    };
+    }
+}
+
+/// A saddle's parameter rectangle: ψ and t ranges.
+pub type Rect = ([f64; 2], [f64; 2]);
+
+impl Region for Rect {
+    fn quarters(&self) -> [Self; 4] {
+        let ([p0, p1], [t0, t1]) = *self;
+        let (pm, tm) = (0.5 * (p0 + p1), 0.5 * (t0 + t1));
+        [
+            ([p0, pm], [t0, tm]),
+            ([pm, p1], [t0, tm]),
+            ([p0, pm], [tm, t1]),
+            ([pm, p1], [tm, t1]),
+        ]
+    }
+}
+
+/// What the adaptive cubature needs of a patch: a rule's sum over a
+/// region, its size on screen in pixels, its centre's unit normal and its
+/// width in normals (radians, about), and the lights' lobes (peak normal,
+/// angular width).
+struct Cubature<'a, R> {
+    rule: &'a dyn Fn(&R) -> Sums,
+    size_px: &'a dyn Fn(&R) -> f64,
+    normals: &'a dyn Fn(&R) -> (DVec3, f64),
+    peaks: &'a [(DVec3, f64)],
+}
+
+/// Adaptive cubature of a patch from `root`. Each node of the subdivision
+/// is summed twice by the rule: whole, and as its four quarters. The
+/// quarters are its value, and their gap to the whole is its error
+/// estimate (that of the coarser sum, so an overestimate where the rule
+/// converges; unlike a gap to a lower-order rule on other points, it
+/// cannot vanish where both rules miss a lobe between their points).
+/// Nodes are split until their quarters are at most PIECE_PX on screen,
+/// and about each light's peak until they are at most PEAK_WIDTHS lobe
+/// widths across; then, while the estimates add up to more than
+/// CUBATURE_TOLERANCE of the totals (quantities 0–5 together, and 6,
+/// the totals kept up to date), the node with the largest share is
+/// split; then each node a quarter of which would misplace more than
+/// SPLAT_TOLERANCE pixels of the flux. The pieces are the final nodes'
+/// quarters and their sums, at most MAX_PIECES.
+fn adaptive_cubature<R: Region>(root: R, c: &Cubature<R>) -> Vec<(R, Sums)> {
     let flux = |s: &Sums| s[0] + s[1] + s[2] + s[3] + s[4] + s[5];
-    struct Node {
-        quarters: [[DVec3; 3]; 4],
+    struct Node<R> {
+        region: R,
+        quarters: [R; 4],
         parts: [Sums; 4],
         sums: Sums,
         flux_gap: f64,
         cover_gap: f64,
     }
-    // A node from its triangle and that triangle's whole sum.
-    let make = |tri: [DVec3; 3], whole: Sums| {
-        let quarters = quarters(&tri);
-        let parts = quarters.map(|q| radon(&q));
+    // A node from its region and that region's whole sum.
+    let make = |region: R, whole: Sums| {
+        let quarters = region.quarters();
+        let parts = quarters.map(|q| (c.rule)(&q));
         let sums: Sums = std::array::from_fn(|k| parts.iter().map(|p| p[k]).sum());
         Node {
+            region,
             quarters,
             parts,
             sums,
@@ -1055,50 +1061,47 @@ pub fn integrate_over_normals(
             cover_gap: (sums[6] - whole[6]).abs(),
         }
     };
+    let mut nodes = vec![make(root, (c.rule)(&root))];
+    let mut split = vec![false];
+    // Room for one more split: every leaf node holds four pieces.
+    let mut leaves = 1usize;
+    let room = |leaves: usize| 4 * (leaves + 3) <= MAX_PIECES;
     // Node k split: its quarters become nodes (appended), it is flagged.
-    let split_node = |nodes: &mut Vec<Node>, split: &mut Vec<bool>, k: usize| {
+    let split_node = |nodes: &mut Vec<Node<R>>, split: &mut Vec<bool>, k: usize| {
         split[k] = true;
         for q in 0..4 {
-            let (tri, whole) = (nodes[k].quarters[q], nodes[k].parts[q]);
-            nodes.push(make(tri, whole));
+            let (region, whole) = (nodes[k].quarters[q], nodes[k].parts[q]);
+            nodes.push(make(region, whole));
             split.push(false);
         }
     };
-    // Room for one more split: every leaf node holds four pieces.
-    let leaves = |split: &[bool]| split.iter().filter(|&&s| !s).count();
-    let room = |split: &[bool]| 4 * (leaves(split) + 3) <= MAX_PIECES;
-    let mut nodes = vec![make(corners, radon(&corners))];
-    let mut split = vec![false];
-    let mut k = 0;
-    while k < nodes.len() && room(&split) {
-        if !split[k] && px * widest_chord(&nodes[k].quarters[0]) > PIECE_PX {
-            split_node(&mut nodes, &mut split, k);
+    // Splits every node (and its quarters in turn) that `must` holds for.
+    let sweep = |nodes: &mut Vec<Node<R>>,
+                 split: &mut Vec<bool>,
+                 leaves: &mut usize,
+                 must: &dyn Fn(&Node<R>) -> bool| {
+        let mut k = 0;
+        while k < nodes.len() && room(*leaves) {
+            if !split[k] && must(&nodes[k]) {
+                split_node(nodes, split, k);
+                *leaves += 3;
+            }
+            k += 1;
         }
-        k += 1;
-    }
-    // About each lobe's peak (unit normal, angular width), nodes wider
-    // than the lobe are split: a lobe narrower than a node's rule's point
-    // spacing can fall between all its points (and its quarters'), where
-    // no estimate sees it.
-    let near_peak = |n: &Node| {
-        let tri = quarters_union(&n.quarters);
-        let centre = ((tri[0] + tri[1] + tri[2]) / 3.0).normalize();
-        let chord = widest_chord(&tri);
-        peaks
-            .iter()
-            .any(|&(h, width)| chord > PEAK_WIDTHS * width && (centre - h).length() < chord + width)
     };
-    let mut k = 0;
-    while k < nodes.len() && room(&split) {
-        if !split[k] && near_peak(&nodes[k]) {
-            split_node(&mut nodes, &mut split, k);
-        }
-        k += 1;
-    }
-    let unsplit = |nodes: &[Node], split: &[bool]| -> Vec<usize> {
-        (0..nodes.len()).filter(|&k| !split[k]).collect()
-    };
-    let live = unsplit(&nodes, &split);
+    sweep(&mut nodes, &mut split, &mut leaves, &|n| {
+        (c.size_px)(&n.quarters[0]) > PIECE_PX
+    });
+    // About each lobe's peak, nodes wider than PEAK_WIDTHS lobe widths: a
+    // lobe narrower than a node's rule's point spacing can fall between all
+    // its points (and its quarters'), where no estimate sees it.
+    sweep(&mut nodes, &mut split, &mut leaves, &|n| {
+        let (centre, width) = (c.normals)(&n.region);
+        c.peaks.iter().any(|&(peak, lobe)| {
+            width > PEAK_WIDTHS * lobe && (centre - peak).length() < width + lobe
+        })
+    });
+    let live: Vec<usize> = (0..nodes.len()).filter(|&k| !split[k]).collect();
     // The totals and the estimates' sums, kept up to date as nodes split
     // (a lobe between the first rule's points makes the first totals far
     // off); the heap orders the nodes by their shares of the first totals.
@@ -1107,27 +1110,27 @@ pub fn integrate_over_normals(
     let mut flux_gaps: f64 = live.iter().map(|&k| nodes[k].flux_gap).sum();
     let mut cover_gaps: f64 = live.iter().map(|&k| nodes[k].cover_gap).sum();
     let (order_flux, order_cover) = (total_flux.abs(), total_cover.abs());
-    let share = |n: &Node| {
+    let share = |n: &Node<R>| {
         let of = |gap: f64, total: f64| if total > 0.0 { gap / total } else { 0.0 };
         of(n.flux_gap, order_flux).max(of(n.cover_gap, order_cover))
     };
     // A max-heap of (share, index), ties broken by index.
-    let key = |k: usize, n: &Node| (ordered(share(n)), k);
+    let key = |k: usize, n: &Node<R>| (ordered(share(n)), k);
     let mut heap: std::collections::BinaryHeap<(u64, usize)> =
         live.iter().map(|&k| key(k, &nodes[k])).collect();
     let converged = |gaps: f64, total: f64| gaps <= CUBATURE_TOLERANCE * total.abs();
-    while !(converged(flux_gaps, total_flux) && converged(cover_gaps, total_cover)) && room(&split)
+    while !(converged(flux_gaps, total_flux) && converged(cover_gaps, total_cover)) && room(leaves)
     {
         let Some((_, k)) = heap.pop() else {
             break;
         };
-        let (old_flux, old_cover) = (flux(&nodes[k].sums), nodes[k].sums[6]);
+        total_flux -= flux(&nodes[k].sums);
+        total_cover -= nodes[k].sums[6];
         flux_gaps -= nodes[k].flux_gap;
         cover_gaps -= nodes[k].cover_gap;
         let first = nodes.len();
         split_node(&mut nodes, &mut split, k);
-        total_flux -= old_flux;
-        total_cover -= old_cover;
+        leaves += 3;
         for (j, n) in nodes.iter().enumerate().skip(first) {
             total_flux += flux(&n.sums);
             total_cover += n.sums[6];
@@ -1140,25 +1143,16 @@ pub fn integrate_over_normals(
     // misplaces it by up to about its size: split the nodes a quarter of
     // which carries a share of the flux times its size on screen over
     // SPLAT_TOLERANCE pixels.
-    let misplaced = |n: &Node| {
-        (0..4)
-            .map(|q| {
-                let f = if total_flux > 0.0 {
-                    (flux(&n.parts[q]) / total_flux).abs()
-                } else {
-                    0.0
-                };
-                f * px * widest_chord(&n.quarters[q])
-            })
-            .fold(0.0, f64::max)
-    };
-    let mut k = 0;
-    while k < nodes.len() && room(&split) {
-        if !split[k] && misplaced(&nodes[k]) > SPLAT_TOLERANCE {
-            split_node(&mut nodes, &mut split, k);
-        }
-        k += 1;
-    }
+    sweep(&mut nodes, &mut split, &mut leaves, &|n| {
+        (0..4).any(|q| {
+            let f = if total_flux > 0.0 {
+                (flux(&n.parts[q]) / total_flux).abs()
+            } else {
+                0.0
+            };
+            f * (c.size_px)(&n.quarters[q]) > SPLAT_TOLERANCE
+        })
+    });
     nodes
         .iter()
         .zip(&split)
@@ -1177,7 +1171,7 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    fn totals(leaves: &[([DVec3; 3], Sums)]) -> Sums {
+    fn totals<R>(leaves: &[(R, Sums)]) -> Sums {
         let mut t = [0.0; 7];
         for (_, s) in leaves {
             for (a, b) in t.iter_mut().zip(s) {
@@ -1309,6 +1303,60 @@ mod tests {
                 eprintln!("α {alpha} H {h:.2}: ∫ D (N·H) dΩ − 1 = {e_lobe:+.2e}, ∫ N·V dΩ / π − 1 = {e_cover:+.2e}");
                 assert!(e_lobe.abs() < 1e-4, "α {alpha}, H {h}: {lobe_total}");
                 assert!(e_cover.abs() < 1e-4, "α {alpha}, H {h}: {cover_total}");
+            }
+        }
+    }
+
+    /// The saddle's cubature ([`saddle_cubature`]) against closed forms:
+    /// the torus quarter's area r² θ (π − 1) (∫∫ (2 − cos t) dψ dt over
+    /// [0, θ] × [0, π/2]), and a GGX lobe over the whole sphere of the
+    /// parametrisation's normals (ψ all round, t from −π/2 to π/2, dΩ =
+    /// cos t dψ dt), ∫ D(N·H)(N·H) dΩ = 1, with H at the equator, at a
+    /// general point and near the pole, where the cells narrow to points.
+    /// Measured within 2e-7 (area) and 3.1e-5 (lobes); held to 1e-4, the
+    /// corner sprites' bound.
+    #[test]
+    fn saddle_cubature_matches_closed_forms() {
+        use crate::shade::ggx::distribution;
+        use std::f64::consts::{FRAC_PI_2, TAU};
+        let saddle = Saddle {
+            axis: DVec3::ZERO,
+            up: DVec3::Z,
+            start: DVec3::X,
+            across: DVec3::Y,
+            sweep: 1.3,
+            radius: 0.5,
+            sign: -1.0,
+        };
+        let area = |_: f64, t: f64| [saddle.area_element(t), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let cells = saddle_cubature(&saddle, ([0.0, 1.3], [0.0, FRAC_PI_2]), &area, 1.0, &[]);
+        let expected = 0.25 * 1.3 * (PI - 1.0);
+        let e_area = totals(&cells)[0] / expected - 1.0;
+        eprintln!("saddle area − 1 = {e_area:+.2e}");
+        assert!(e_area.abs() < 1e-4, "area {}", totals(&cells)[0]);
+        for alpha in [0.02, 0.09, 0.3] {
+            for h in [
+                DVec3::new(0.6, 0.8, 0.0),
+                DVec3::new(-0.3, 0.5, 0.8),
+                DVec3::new(0.05, 0.02, 1.0),
+            ] {
+                let h = h.normalize();
+                let lobe = |psi: f64, t: f64| {
+                    let n = saddle.normal(psi, t);
+                    let c = n.dot(h);
+                    let d = if c > 0.0 {
+                        distribution(c, alpha) * c * t.cos()
+                    } else {
+                        0.0
+                    };
+                    [d, 0.0, 0.0, 0.0, 0.0, 0.0, t.cos()]
+                };
+                let root = ([0.0, TAU], [-FRAC_PI_2, FRAC_PI_2]);
+                let t = totals(&saddle_cubature(&saddle, root, &lobe, 0.1, &[(h, alpha)]));
+                let (e_lobe, e_sphere) = (t[0] - 1.0, t[6] / (4.0 * PI) - 1.0);
+                eprintln!("saddle α {alpha} H {h:.2}: lobe − 1 = {e_lobe:+.2e}, sphere − 1 = {e_sphere:+.2e}");
+                assert!(e_lobe.abs() < 1e-4, "α {alpha}, H {h}: {}", t[0]);
+                assert!(e_sphere.abs() < 1e-4, "α {alpha}, H {h}: {}", t[6]);
             }
         }
     }
