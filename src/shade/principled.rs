@@ -484,14 +484,23 @@ impl Prepared {
                 lobe[k] = ggx::lobe_cos(nl[k], nv[k], nh[k], alpha);
             }
         }
+        // (A pure metal has no dielectric part, a dielectric no metal one:
+        // their Fresnel factors, times 0, are skipped.)
         let mut diel = [0.0; 4];
-        for k in 0..4 {
-            diel[k] = (1.0 - metallic) * fresnel::dielectric(hl[k], self.ior) * dielectric_ms[k];
+        if metallic < 1.0 {
+            for k in 0..4 {
+                diel[k] =
+                    (1.0 - metallic) * fresnel::dielectric(hl[k], self.ior) * dielectric_ms[k];
+            }
         }
         let mut specular = [[0.0; 4]; 3];
         for c in 0..3 {
             for k in 0..4 {
-                let metal = metallic * fresnel::schlick(self.f0_metal[c], hl[k]) * metal_ms[c][k];
+                let metal = if metallic > 0.0 {
+                    metallic * fresnel::schlick(self.f0_metal[c], hl[k]) * metal_ms[c][k]
+                } else {
+                    0.0
+                };
                 let v = lobe[k] * (metal + diel[k]);
                 specular[c][k] = if lit[k] { v } else { 0.0 };
             }
@@ -536,10 +545,20 @@ impl ViewSetup {
                 (exponent + 2.0) / (2.0 * PI) * nh.max(0.0).powf(exponent) / (4.0 * nv)
             }
         };
-        let diel = (1.0 - self.metallic) * fresnel::dielectric(hl, self.ior) * self.dielectric_ms;
+        // (A pure metal has no dielectric part, a dielectric no metal one:
+        // their Fresnel factors, times 0, are skipped.)
+        let diel = if self.metallic < 1.0 {
+            (1.0 - self.metallic) * fresnel::dielectric(hl, self.ior) * self.dielectric_ms
+        } else {
+            0.0
+        };
         let mut specular = [0.0; 3];
         for c in 0..3 {
-            let metal = self.metallic * fresnel::schlick(self.f0_metal[c], hl) * self.metal_ms[c];
+            let metal = if self.metallic > 0.0 {
+                self.metallic * fresnel::schlick(self.f0_metal[c], hl) * self.metal_ms[c]
+            } else {
+                0.0
+            };
             specular[c] = lobe * (metal + diel);
         }
         (diffuse, specular)
