@@ -277,15 +277,17 @@ impl Saddle {
         self.axis + sr * (2.0 - t.cos()) * self.h(psi) - sr * t.sin() * self.up
     }
 
-    /// X(ψ, t) and N(ψ, t) together (each sine and cosine taken once).
-    pub fn point_and_normal(&self, psi: f64, t: f64) -> (DVec3, DVec3) {
-        let (sin_p, cos_p) = psi.sin_cos();
-        let (sin_t, cos_t) = t.sin_cos();
+    /// X(ψ, t), N(ψ, t) and dA / (dψ dt) together (each sine and cosine
+    /// taken once).
+    pub fn frame(&self, psi: f64, t: f64) -> (DVec3, DVec3, f64) {
+        let (sin_p, cos_p) = super::trig::sin_cos(psi);
+        let (sin_t, cos_t) = super::trig::sin_cos(t);
         let h = cos_p * self.start + sin_p * self.across;
         let sr = self.sign * self.radius;
         (
             self.axis + sr * (2.0 - cos_t) * h - sr * sin_t * self.up,
             cos_t * h + sin_t * self.up,
+            self.radius * self.radius * (2.0 - cos_t),
         )
     }
 
@@ -565,9 +567,9 @@ pub(super) fn draw_corner(
         });
 
         // What the patch sends per unit solid angle of normals, at normal n.
-        let integrand = |n: DVec3| -> Sums {
-            let x = centre + sr * n;
-            patch_sums(cam, material, &lit, x, n, || cam.area_scale(x) * r * r)
+        let integrand = |n: [DVec3; 4]| -> [Sums; 4] {
+            let x = n.map(|n| centre + sr * n);
+            patch_sums4(cam, material, &lit, x, n, |k| cam.area_scale(x[k]) * r * r)
         };
         let leaves = integrate_over_normals(corner.normals, &integrand, r * px, &peaks_of(&lit));
         // Splat each visible piece in a deterministic order: over its projected
@@ -640,43 +642,68 @@ pub(super) fn draw_corner(
     out.splats
 }
 
-/// What a patch point X of normal n sends: specular and diffuse flux
+/// What four patch points X of normals n send: specular and diffuse flux
 /// (E f (N·L)(N·V) g per light in `lit`) and coverage ((N·V) g), with g
-/// (`area`) its projected area per unit of the cubature's measure.
-fn patch_sums(
+/// (`area`) their projected area per unit of the cubature's measure.
+/// The BSDF takes the four at a time ([`Prepared::eval_cos_split4`]; the
+/// cos^k lobe one by one).
+fn patch_sums4(
     cam: &Camera,
     material: &Prepared,
     lit: &[&Light],
-    x: DVec3,
-    n: DVec3,
-    area: impl Fn() -> f64,
-) -> Sums {
-    let mut out = [0.0; 7];
-    let v = cam.view_direction(x);
-    let nv = n.dot(v);
-    if nv <= 0.0 {
+    x: [DVec3; 4],
+    n: [DVec3; 4],
+    area: impl Fn(usize) -> f64,
+) -> [Sums; 4] {
+    let mut out = [[0.0; 7]; 4];
+    let v = x.map(|x| cam.view_direction(x));
+    let nv: [f64; 4] = std::array::from_fn(|k| n[k].dot(v[k]));
+    if nv.iter().all(|&c| c <= 0.0) {
         return out;
     }
-    let g = area();
-    out[6] = g * nv;
-    if lit.is_empty() {
-        return out;
+    let g: [f64; 4] = std::array::from_fn(|k| if nv[k] > 0.0 { area(k) } else { 0.0 });
+    for k in (0..4).filter(|&k| nv[k] > 0.0) {
+        out[k][6] = g[k] * nv[k];
     }
-    let setup = material.setup(nv);
     for light in lit {
-        let Some(inc) = light.incident(x) else {
-            continue;
-        };
-        let l = inc.to_light;
-        let nl = n.dot(l);
-        if nl <= 0.0 {
+        let (mut nl, mut nh, mut hl) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let mut irradiance = [[0.0; 3]; 4];
+        for k in (0..4).filter(|&k| nv[k] > 0.0) {
+            let Some(inc) = light.incident(x[k]) else {
+                continue;
+            };
+            let l = inc.to_light;
+            nl[k] = n[k].dot(l);
+            if nl[k] <= 0.0 {
+                continue;
+            }
+            let h = (l + v[k]).normalize();
+            (nh[k], hl[k]) = (n[k].dot(h), h.dot(l));
+            irradiance[k] = inc.irradiance;
+        }
+        let lit_lanes: [bool; 4] = std::array::from_fn(|k| nl[k] > 0.0 && nv[k] > 0.0);
+        if !lit_lanes.contains(&true) {
             continue;
         }
-        let h = (l + v).normalize();
-        let (d, s) = setup.eval_cos_split(nl, nv, n.dot(h), h.dot(l));
-        for c in 0..3 {
-            out[c] += g * nv * inc.irradiance[c] * s[c];
-            out[3 + c] += g * nv * inc.irradiance[c] * d[c];
+        let lanes = material.eval_cos_split4(nl, nv, nh, hl).unwrap_or_else(|| {
+            let mut d = [[0.0; 4]; 3];
+            let mut s = [[0.0; 4]; 3];
+            for k in (0..4).filter(|&k| lit_lanes[k]) {
+                let (dk, sk) = material
+                    .setup(nv[k])
+                    .eval_cos_split(nl[k], nv[k], nh[k], hl[k]);
+                for c in 0..3 {
+                    (d[c][k], s[c][k]) = (dk[c], sk[c]);
+                }
+            }
+            (d, s)
+        });
+        let (d, s) = lanes;
+        for k in (0..4).filter(|&k| lit_lanes[k]) {
+            for c in 0..3 {
+                out[k][c] += g[k] * nv[k] * irradiance[k][c] * s[c][k];
+                out[k][3 + c] += g[k] * nv[k] * irradiance[k][c] * d[c][k];
+            }
         }
     }
     out
@@ -759,16 +786,30 @@ fn lights_reaching<'a>(
         .collect()
 }
 
-/// Gauss–Legendre nodes and weights on [0, 1], 3 points.
-const GAUSS3: [(f64, f64); 3] = [
-    (0.112_701_665_379_258_3, 5.0 / 18.0),
-    (0.5, 8.0 / 18.0),
-    (0.887_298_334_620_741_7, 5.0 / 18.0),
-];
+/// Radon's 7-point rule of degree 5 on the square (Stroud's C2 5-1), on
+/// [0, 1]²: the centre (weight 2/7), (½, ½ ± ½√(14/15)) (5/63 each) and
+/// (½ ± ½√(3/5), ½ ± ½√(1/3)) (5/36 each), weights summing to 1. Exact
+/// for x^a y^b, a + b ≤ 5; two points fewer than the 3 × 3 product rule.
+fn square_rule() -> [(f64, f64, f64); 7] {
+    let (r, s, t) = (
+        0.5 * (14.0f64 / 15.0).sqrt(),
+        0.5 * 0.6f64.sqrt(),
+        0.5 * (1.0f64 / 3.0).sqrt(),
+    );
+    [
+        (0.5, 0.5, 2.0 / 7.0),
+        (0.5, 0.5 - r, 5.0 / 63.0),
+        (0.5, 0.5 + r, 5.0 / 63.0),
+        (0.5 - s, 0.5 - t, 5.0 / 36.0),
+        (0.5 + s, 0.5 - t, 5.0 / 36.0),
+        (0.5 - s, 0.5 + t, 5.0 / 36.0),
+        (0.5 + s, 0.5 + t, 5.0 / 36.0),
+    ]
+}
 
 /// Draw a saddle patch ([`Saddle`]): its parameter rectangle
-/// [0, θ] × [0, π/2] integrated by the 3 × 3 Gauss–Legendre product rule
-/// (degree 5), refined by [`adaptive_cubature`] as the sphere patches are,
+/// [0, θ] × [0, π/2] integrated by Radon's 7-point rule (degree 5),
+/// refined by [`adaptive_cubature`] as the sphere patches are,
 /// about `peaks` (the lights' lobes). Each cell visible at its centre is
 /// splatted over its projected quadrilateral by exact area.
 #[allow(clippy::too_many_arguments)]
@@ -783,10 +824,11 @@ fn draw_saddle(
     out: &mut EdgeSplats,
 ) {
     let r = saddle.radius;
-    let at = |psi: f64, t: f64| {
-        let (x, n) = saddle.point_and_normal(psi, t);
-        patch_sums(cam, material, lit, x, n, || {
-            cam.area_scale(x) * saddle.area_element(t)
+    let at = |params: [(f64, f64); 4]| {
+        let frames = params.map(|(psi, t)| saddle.frame(psi, t));
+        let (x, n) = (frames.map(|f| f.0), frames.map(|f| f.1));
+        patch_sums4(cam, material, lit, x, n, |k| {
+            cam.area_scale(x[k]) * frames[k].2
         })
     };
     let root = ([0.0, saddle.sweep], [0.0, std::f64::consts::FRAC_PI_2]);
@@ -820,31 +862,40 @@ fn draw_saddle(
     }
 }
 
-/// ∫∫ `integrand`(ψ, t) dψ dt over a saddle's parameter rectangle `root`:
-/// the 3 × 3 Gauss–Legendre product rule (degree 5), refined by
+/// ∫∫ `integrand`(ψ, t) dψ dt over a saddle's parameter rectangle `root`
+/// (the integrand taking four (ψ, t) at a time): Radon's 7-point rule
+/// (degree 5, [`square_rule`]), refined by
 /// [`adaptive_cubature`] with cells' sizes on screen from `px_r` (pixels
 /// per unit length times the radius: a cell's sides are at most 2r dψ
 /// across and r dt down) and their widths in normals (dψ at most across,
 /// as cos t ≤ 1, and dt down).
-pub fn saddle_cubature(
+fn saddle_cubature(
     saddle: &Saddle,
     root: Rect,
-    integrand: &dyn Fn(f64, f64) -> Sums,
+    integrand: &dyn Fn([(f64, f64); 4]) -> [Sums; 4],
     px_r: f64,
     peaks: &[(DVec3, f64)],
 ) -> Vec<(Rect, Sums)> {
-    let rule = |&(psi, t): &Rect| {
-        let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
-        let mut sum = [0.0; 7];
-        for &(a, wa) in &GAUSS3 {
-            for &(b, wb) in &GAUSS3 {
-                let f = integrand(psi[0] + a * dp, t[0] + b * dt);
-                for (s, fk) in sum.iter_mut().zip(f) {
-                    *s += wa * wb * dp * dt * fk;
+    // Radon's rule on four rectangles: 28 points, taken four at a time.
+    let square = square_rule();
+    let rule = |rects: &[Rect; 4]| -> [Sums; 4] {
+        let node = |j: usize| {
+            let ((psi, t), (a, b, w)) = (rects[j / 7], square[j % 7]);
+            let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
+            (psi[0] + a * dp, t[0] + b * dt, w * dp * dt)
+        };
+        let mut sums = [[0.0; 7]; 4];
+        for batch in 0..7 {
+            let nodes: [(f64, f64, f64); 4] = std::array::from_fn(|k| node(4 * batch + k));
+            let f = integrand(nodes.map(|(psi, t, _)| (psi, t)));
+            for (k, &(_, _, w)) in nodes.iter().enumerate() {
+                let rect = (4 * batch + k) / 7;
+                for (s, fk) in sums[rect].iter_mut().zip(f[k]) {
+                    *s += w * fk;
                 }
             }
         }
-        sum
+        sums
     };
     let size_px = |&(psi, t): &Rect| px_r * (2.0 * (psi[1] - psi[0])).max(t[1] - t[0]);
     let normals = |&(psi, t): &Rect| {
@@ -932,15 +983,15 @@ fn widest_chord(t: &[DVec3; 3]) -> f64 {
 }
 
 /// ∫ `integrand`(N) dΩ over the spherical triangle of unit normals
-/// `corners`, as pieces (flat triangles of the normals' plane, and their
+/// `corners` (the integrand taking four normals at a time), as pieces (flat triangles of the normals' plane, and their
 /// sums): the flat triangle projected centrally onto the sphere, so that
 /// its point p has N = p/|p| and dΩ = (n_T·p)/|p|³ dA, n_T the flat
 /// triangle's unit normal. Radon's 7-point rule of degree 5, refined by
-/// [`adaptive_cubature`] (`px` pixels per unit chord; `peaks` the lights'
+/// `adaptive_cubature` (`px` pixels per unit chord; `peaks` the lights'
 /// lobes, unit normal and angular width).
 pub fn integrate_over_normals(
     corners: [DVec3; 3],
-    integrand: &dyn Fn(DVec3) -> Sums,
+    integrand: &dyn Fn([DVec3; 4]) -> [Sums; 4],
     px: f64,
     peaks: &[(DVec3, f64)],
 ) -> Vec<([DVec3; 3], Sums)> {
@@ -952,22 +1003,29 @@ pub fn integrate_over_normals(
     } else {
         flat_normal
     };
-    let per_area = |p: DVec3| -> Sums {
-        let len = p.length();
-        let jacobian = flat_normal.dot(p) / (len * len * len);
-        integrand(p / len).map(|v| v * jacobian)
-    };
     let rule = radon_rule();
-    let radon = |t: &[DVec3; 3]| -> Sums {
-        let area = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length();
-        let mut sum = [0.0; 7];
-        for &(b, w) in &rule {
-            let f = per_area(t[0] * b[0] + t[1] * b[1] + t[2] * b[2]);
-            for (s, fk) in sum.iter_mut().zip(f) {
-                *s += w * area * fk;
+    // Radon's rule on four triangles: 28 points, taken four at a time.
+    let radon = |tris: &[[DVec3; 3]; 4]| -> [Sums; 4] {
+        let point = |j: usize| {
+            let (t, (b, _)) = (&tris[j / 7], rule[j % 7]);
+            t[0] * b[0] + t[1] * b[1] + t[2] * b[2]
+        };
+        let areas = tris.map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length());
+        let mut sums = [[0.0; 7]; 4];
+        for batch in 0..7 {
+            let p: [DVec3; 4] = std::array::from_fn(|k| point(4 * batch + k));
+            let len = p.map(|p| p.length());
+            let f = integrand(std::array::from_fn(|k| p[k] / len[k]));
+            for k in 0..4 {
+                let j = 4 * batch + k;
+                let (tri, w) = (j / 7, rule[j % 7].1);
+                let jacobian = flat_normal.dot(p[k]) / (len[k] * len[k] * len[k]);
+                for (s, fk) in sums[tri].iter_mut().zip(f[k]) {
+                    *s += w * areas[tri] * (fk * jacobian);
+                }
             }
         }
-        sum
+        sums
     };
     let normals = |t: &[DVec3; 3]| ((t[0] + t[1] + t[2]).normalize(), widest_chord(t));
     adaptive_cubature(
@@ -997,7 +1055,7 @@ impl Region for [DVec3; 3] {
 }
 
 /// A saddle's parameter rectangle: ψ and t ranges.
-pub type Rect = ([f64; 2], [f64; 2]);
+type Rect = ([f64; 2], [f64; 2]);
 
 impl Region for Rect {
     fn quarters(&self) -> [Self; 4] {
@@ -1012,12 +1070,13 @@ impl Region for Rect {
     }
 }
 
-/// What the adaptive cubature needs of a patch: a rule's sum over a
-/// region, its size on screen in pixels, its centre's unit normal and its
+/// What the adaptive cubature needs of a patch: a rule's sums over four
+/// regions at once (whose points the integrand takes four at a time), a
+/// region's size on screen in pixels, its centre's unit normal and its
 /// width in normals (radians, about), and the lights' lobes (peak normal,
 /// angular width).
 struct Cubature<'a, R> {
-    rule: &'a dyn Fn(&R) -> Sums,
+    rule: &'a dyn Fn(&[R; 4]) -> [Sums; 4],
     size_px: &'a dyn Fn(&R) -> f64,
     normals: &'a dyn Fn(&R) -> (DVec3, f64),
     peaks: &'a [(DVec3, f64)],
@@ -1050,7 +1109,7 @@ fn adaptive_cubature<R: Region>(root: R, c: &Cubature<R>) -> Vec<(R, Sums)> {
     // A node from its region and that region's whole sum.
     let make = |region: R, whole: Sums| {
         let quarters = region.quarters();
-        let parts = quarters.map(|q| (c.rule)(&q));
+        let parts = (c.rule)(&quarters);
         let sums: Sums = std::array::from_fn(|k| parts.iter().map(|p| p[k]).sum());
         Node {
             region,
@@ -1061,7 +1120,7 @@ fn adaptive_cubature<R: Region>(root: R, c: &Cubature<R>) -> Vec<(R, Sums)> {
             cover_gap: (sums[6] - whole[6]).abs(),
         }
     };
-    let mut nodes = vec![make(root, (c.rule)(&root))];
+    let mut nodes = vec![make(root, (c.rule)(&[root; 4])[0])];
     let mut split = vec![false];
     // Room for one more split: every leaf node holds four pieces.
     let mut leaves = 1usize;
@@ -1171,6 +1230,16 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
+    /// A one-point integrand taken four points at a time.
+    fn four(f: impl Fn(DVec3) -> Sums) -> impl Fn([DVec3; 4]) -> [Sums; 4] {
+        move |n| n.map(&f)
+    }
+
+    /// A one-point saddle integrand taken four (ψ, t) at a time.
+    fn four2(f: impl Fn(f64, f64) -> Sums) -> impl Fn([(f64, f64); 4]) -> [Sums; 4] {
+        move |p| p.map(|(psi, t)| f(psi, t))
+    }
+
     fn totals<R>(leaves: &[(R, Sums)]) -> Sums {
         let mut t = [0.0; 7];
         for (_, s) in leaves {
@@ -1200,7 +1269,7 @@ mod tests {
         ] {
             let leaves = integrate_over_normals(
                 corners,
-                &|n| [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, n.dot(v)],
+                &four(|n: DVec3| [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, n.dot(v)]),
                 1.0,
                 &[],
             );
@@ -1249,7 +1318,7 @@ mod tests {
             for k in 0..4 {
                 total += totals(&integrate_over_normals(
                     [rim[k], rim[(k + 1) % 4], h],
-                    &lobe,
+                    &four(lobe),
                     1.0,
                     &[(h, alpha)],
                 ))[0];
@@ -1295,7 +1364,12 @@ mod tests {
                 for octant in 0..8 {
                     let sign = |bit: usize| if octant & (1 << bit) != 0 { -1.0 } else { 1.0 };
                     let corners = [DVec3::X * sign(0), DVec3::Y * sign(1), DVec3::Z * sign(2)];
-                    let t = totals(&integrate_over_normals(corners, &lobe, 0.1, &[(h, alpha)]));
+                    let t = totals(&integrate_over_normals(
+                        corners,
+                        &four(lobe),
+                        0.1,
+                        &[(h, alpha)],
+                    ));
                     lobe_total += t[0];
                     cover_total += t[6];
                 }
@@ -1313,7 +1387,7 @@ mod tests {
     /// parametrisation's normals (ψ all round, t from −π/2 to π/2, dΩ =
     /// cos t dψ dt), ∫ D(N·H)(N·H) dΩ = 1, with H at the equator, at a
     /// general point and near the pole, where the cells narrow to points.
-    /// Measured within 2e-7 (area) and 3.1e-5 (lobes); held to 1e-4, the
+    /// Measured within 1e-13 (area) and 5.9e-5 (lobes); held to 1e-4, the
     /// corner sprites' bound.
     #[test]
     fn saddle_cubature_matches_closed_forms() {
@@ -1329,7 +1403,13 @@ mod tests {
             sign: -1.0,
         };
         let area = |_: f64, t: f64| [saddle.area_element(t), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-        let cells = saddle_cubature(&saddle, ([0.0, 1.3], [0.0, FRAC_PI_2]), &area, 1.0, &[]);
+        let cells = saddle_cubature(
+            &saddle,
+            ([0.0, 1.3], [0.0, FRAC_PI_2]),
+            &four2(area),
+            1.0,
+            &[],
+        );
         let expected = 0.25 * 1.3 * (PI - 1.0);
         let e_area = totals(&cells)[0] / expected - 1.0;
         eprintln!("saddle area − 1 = {e_area:+.2e}");
@@ -1352,12 +1432,37 @@ mod tests {
                     [d, 0.0, 0.0, 0.0, 0.0, 0.0, t.cos()]
                 };
                 let root = ([0.0, TAU], [-FRAC_PI_2, FRAC_PI_2]);
-                let t = totals(&saddle_cubature(&saddle, root, &lobe, 0.1, &[(h, alpha)]));
+                let t = totals(&saddle_cubature(
+                    &saddle,
+                    root,
+                    &four2(lobe),
+                    0.1,
+                    &[(h, alpha)],
+                ));
                 let (e_lobe, e_sphere) = (t[0] - 1.0, t[6] / (4.0 * PI) - 1.0);
                 eprintln!("saddle α {alpha} H {h:.2}: lobe − 1 = {e_lobe:+.2e}, sphere − 1 = {e_sphere:+.2e}");
                 assert!(e_lobe.abs() < 1e-4, "α {alpha}, H {h}: {}", t[0]);
                 assert!(e_sphere.abs() < 1e-4, "α {alpha}, H {h}: {}", t[6]);
             }
         }
+    }
+
+    /// Radon's square rule integrates every monomial x^a y^b of degree 5
+    /// or less over [0, 1]² exactly (1/((a + 1)(b + 1))), and not x⁶.
+    #[test]
+    fn square_rule_has_degree_five() {
+        let rule = square_rule();
+        let integral = |a: i32, b: i32| -> f64 {
+            rule.iter()
+                .map(|&(x, y, w)| w * x.powi(a) * y.powi(b))
+                .sum()
+        };
+        for a in 0..=5 {
+            for b in 0..=5 - a {
+                let exact = 1.0 / ((a + 1) * (b + 1)) as f64;
+                assert!((integral(a, b) - exact).abs() < 1e-14, "x^{a} y^{b}");
+            }
+        }
+        assert!((integral(6, 0) - 1.0 / 7.0).abs() > 1e-6);
     }
 }
