@@ -1240,6 +1240,16 @@ mod tests {
         move |p| p.map(|(psi, t)| f(psi, t))
     }
 
+    /// GGX's D(N·H) (N·H) at N·H = `cos_h`, 0 behind: over the sphere of
+    /// normals it integrates to 1.
+    fn projected_ggx(cos_h: f64, alpha: f64) -> f64 {
+        if cos_h > 0.0 {
+            crate::shade::ggx::distribution(cos_h, alpha) * cos_h
+        } else {
+            0.0
+        }
+    }
+
     fn totals<R>(leaves: &[(R, Sums)]) -> Sums {
         let mut t = [0.0; 7];
         for (_, s) in leaves {
@@ -1300,19 +1310,10 @@ mod tests {
     /// 0.09 and 0.5; held to 1e-5.
     #[test]
     fn ggx_lobe_at_a_corner_integrates_to_one() {
-        use crate::shade::ggx::distribution;
         let h = DVec3::new(0.2, -0.3, 1.0).normalize();
         let (t1, t2) = h.any_orthonormal_pair();
         for alpha in [0.02, 0.09, 0.5] {
-            let lobe = |n: DVec3| {
-                let c = n.dot(h);
-                let d = if c > 0.0 {
-                    distribution(c, alpha) * c
-                } else {
-                    0.0
-                };
-                [d, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-            };
+            let lobe = |n: DVec3| [projected_ggx(n.dot(h), alpha), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
             let rim = [t1, t2, -t1, -t2];
             let mut total = 0.0;
             for k in 0..4 {
@@ -1341,7 +1342,6 @@ mod tests {
     /// 8e-4.
     #[test]
     fn ggx_lobe_anywhere_in_an_octant_integrates_to_one() {
-        use crate::shade::ggx::distribution;
         let v = DVec3::new(-0.2, 0.4, 0.9).normalize();
         for alpha in [0.02, 0.09, 0.3] {
             for h in [
@@ -1352,12 +1352,7 @@ mod tests {
             ] {
                 let h = h.normalize();
                 let lobe = |n: DVec3| {
-                    let c = n.dot(h);
-                    let d = if c > 0.0 {
-                        distribution(c, alpha) * c
-                    } else {
-                        0.0
-                    };
+                    let d = projected_ggx(n.dot(h), alpha);
                     [d, 0.0, 0.0, 0.0, 0.0, 0.0, n.dot(v).max(0.0)]
                 };
                 let (mut lobe_total, mut cover_total) = (0.0, 0.0);
@@ -1391,7 +1386,6 @@ mod tests {
     /// corner sprites' bound.
     #[test]
     fn saddle_cubature_matches_closed_forms() {
-        use crate::shade::ggx::distribution;
         use std::f64::consts::{FRAC_PI_2, TAU};
         let saddle = Saddle {
             axis: DVec3::ZERO,
@@ -1422,13 +1416,7 @@ mod tests {
             ] {
                 let h = h.normalize();
                 let lobe = |psi: f64, t: f64| {
-                    let n = saddle.normal(psi, t);
-                    let c = n.dot(h);
-                    let d = if c > 0.0 {
-                        distribution(c, alpha) * c * t.cos()
-                    } else {
-                        0.0
-                    };
+                    let d = projected_ggx(saddle.normal(psi, t).dot(h), alpha) * t.cos();
                     [d, 0.0, 0.0, 0.0, 0.0, 0.0, t.cos()]
                 };
                 let root = ([0.0, TAU], [-FRAC_PI_2, FRAC_PI_2]);
