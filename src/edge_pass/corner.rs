@@ -32,9 +32,9 @@
 //! estimates until the estimates add up to at most 1e-3 of the totals (the
 //! error measured against closed forms is ≤ 4.9e-5, with the lobe
 //! anywhere in the patch). Each piece is splatted over its projected
-//! triangle, by exact area over the pixels, where the face pass's buffers show that centre (as for
-//! fillets); lights are tested for shadow once per corner, from the patch
-//! point nearest the lobe's peak.
+//! triangle, by exact area over the pixels, where the face pass's buffers
+//! show its centre (as for fillets); lights are tested for shadow once per
+//! corner, from the patch point nearest the lobe's peak.
 //!
 //! The patch and the fillets' ends replace a quadrilateral of each face at
 //! the vertex: its coverage goes to the cut layer, as the strips' does.
@@ -263,26 +263,25 @@ pub struct Saddle {
 
 impl Saddle {
     fn h(&self, psi: f64) -> DVec3 {
-        psi.cos() * self.start + psi.sin() * self.across
+        let (sin, cos) = super::trig::sin_cos(psi);
+        cos * self.start + sin * self.across
     }
 
     /// N(ψ, t).
     pub fn normal(&self, psi: f64, t: f64) -> DVec3 {
-        t.cos() * self.h(psi) + t.sin() * self.up
+        self.frame(psi, t).1
     }
 
     /// X(ψ, t).
     pub fn point(&self, psi: f64, t: f64) -> DVec3 {
-        let sr = self.sign * self.radius;
-        self.axis + sr * (2.0 - t.cos()) * self.h(psi) - sr * t.sin() * self.up
+        self.frame(psi, t).0
     }
 
     /// X(ψ, t), N(ψ, t) and dA / (dψ dt) together (each sine and cosine
     /// taken once).
     pub fn frame(&self, psi: f64, t: f64) -> (DVec3, DVec3, f64) {
-        let (sin_p, cos_p) = super::trig::sin_cos(psi);
         let (sin_t, cos_t) = super::trig::sin_cos(t);
-        let h = cos_p * self.start + sin_p * self.across;
+        let h = self.h(psi);
         let sr = self.sign * self.radius;
         (
             self.axis + sr * (2.0 - cos_t) * h - sr * sin_t * self.up,
@@ -293,7 +292,7 @@ impl Saddle {
 
     /// dA / (dψ dt) at t.
     pub fn area_element(&self, t: f64) -> f64 {
-        self.radius * self.radius * (2.0 - t.cos())
+        self.frame(0.0, t).2
     }
 }
 
@@ -502,10 +501,7 @@ pub(super) fn draw_corner(
     };
     // The lights' lobes peak where N is their half vector (at the
     // patch's centre), a lobe width across.
-    let width = match material.model() {
-        crate::shade::principled::Model::Principled => material.alpha().max(1e-3),
-        crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
-    };
+    let width = material.lobe_width(1e-3);
     let view = cam.view_direction(centre);
     let peaks_of = |lit: &[&Light]| -> Vec<(DVec3, f64)> {
         lit.iter()
@@ -983,8 +979,8 @@ fn widest_chord(t: &[DVec3; 3]) -> f64 {
 }
 
 /// ∫ `integrand`(N) dΩ over the spherical triangle of unit normals
-/// `corners` (the integrand taking four normals at a time), as pieces (flat triangles of the normals' plane, and their
-/// sums): the flat triangle projected centrally onto the sphere, so that
+/// `corners` (the integrand taking four normals at a time), as pieces
+/// (flat triangles of the normals' plane, and their sums): the flat triangle projected centrally onto the sphere, so that
 /// its point p has N = p/|p| and dΩ = (n_T·p)/|p|³ dA, n_T the flat
 /// triangle's unit normal. Radon's 7-point rule of degree 5, refined by
 /// `adaptive_cubature` (`px` pixels per unit chord; `peaks` the lights'

@@ -330,10 +330,7 @@ pub fn slice_responses_along(
     let peak = unwrap_near(phi_h, 0.5 * (a + b));
     let hl = h.dot(l);
     let alpha = material.alpha();
-    let width = match model {
-        Model::Principled => alpha.max(1e-4),
-        Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
-    } / len_h.max(1e-9);
+    let width = material.lobe_width(1e-4) / len_h.max(1e-9);
     // Breakpoints over [a, b]: the peak and geometric steps out from it.
     super::integral::peak_cuts_into(cuts, a, b, peak, width);
     // Where N·L and N·V reach 0, at the ends of the half circles about L

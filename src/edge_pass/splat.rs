@@ -1114,10 +1114,7 @@ fn draw_edge<'a>(
     let nodes = if steps <= 1 {
         1
     } else {
-        let lobe_width = match material.model() {
-            crate::shade::principled::Model::Principled => material.alpha().max(0.02),
-            crate::shade::principled::Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
-        };
+        let lobe_width = material.lobe_width(0.02);
         let half_vector = |light: &crate::render::scene::Light, t: f64| {
             let x = point(phi0 + half, t);
             light

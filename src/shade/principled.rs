@@ -513,6 +513,16 @@ impl Prepared {
         self.alpha
     }
 
+    /// The specular lobe's angular width in normals: GGX's α, at least
+    /// `floor`; the cos^k lobe's (k + 2)^−½ (its standard deviation in
+    /// angle about the peak, for large k).
+    pub fn lobe_width(&self, floor: f64) -> f64 {
+        match self.model {
+            Model::Principled => self.alpha.max(floor),
+            Model::Blinn { exponent } => (1.0 / (exponent + 2.0)).sqrt(),
+        }
+    }
+
     pub fn model(&self) -> Model {
         self.model
     }
