@@ -872,26 +872,16 @@ fn saddle_cubature(
     px_r: f64,
     peaks: &[(DVec3, f64)],
 ) -> Vec<(Rect, Sums)> {
-    // Radon's rule on four rectangles: 28 points, taken four at a time.
+    // Radon's rule on rectangles: point i of rectangle r, weighted by its
+    // rule weight and the rectangle's area in (ψ, t).
     let square = square_rule();
-    let rule = |rects: &[Rect; 4]| -> [Sums; 4] {
-        let node = |j: usize| {
-            let ((psi, t), (a, b, w)) = (rects[j / 7], square[j % 7]);
+    let rule = |rects: &[Rect; 4], used: usize| -> [Sums; 4] {
+        let node = |r: usize, i: usize| {
+            let ((psi, t), (a, b, w)) = (rects[r], square[i]);
             let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
-            (psi[0] + a * dp, t[0] + b * dt, w * dp * dt)
+            ((psi[0] + a * dp, t[0] + b * dt), w * dp * dt)
         };
-        let mut sums = [[0.0; 7]; 4];
-        for batch in 0..7 {
-            let nodes: [(f64, f64, f64); 4] = std::array::from_fn(|k| node(4 * batch + k));
-            let f = integrand(nodes.map(|(psi, t, _)| (psi, t)));
-            for (k, &(_, _, w)) in nodes.iter().enumerate() {
-                let rect = (4 * batch + k) / 7;
-                for (s, fk) in sums[rect].iter_mut().zip(f[k]) {
-                    *s += w * fk;
-                }
-            }
-        }
-        sums
+        seven_point_sums(used, node, integrand)
     };
     let size_px = |&(psi, t): &Rect| px_r * (2.0 * (psi[1] - psi[0])).max(t[1] - t[0]);
     let normals = |&(psi, t): &Rect| {
@@ -1000,28 +990,18 @@ pub fn integrate_over_normals(
         flat_normal
     };
     let rule = radon_rule();
-    // Radon's rule on four triangles: 28 points, taken four at a time.
-    let radon = |tris: &[[DVec3; 3]; 4]| -> [Sums; 4] {
-        let point = |j: usize| {
-            let (t, (b, _)) = (&tris[j / 7], rule[j % 7]);
-            t[0] * b[0] + t[1] * b[1] + t[2] * b[2]
-        };
+    // Radon's rule on triangles: point i of triangle t at N = p/|p|,
+    // weighted by its rule weight, the flat triangle's area and dΩ/dA.
+    let radon = |tris: &[[DVec3; 3]; 4], used: usize| -> [Sums; 4] {
         let areas = tris.map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length());
-        let mut sums = [[0.0; 7]; 4];
-        for batch in 0..7 {
-            let p: [DVec3; 4] = std::array::from_fn(|k| point(4 * batch + k));
-            let len = p.map(|p| p.length());
-            let f = integrand(std::array::from_fn(|k| p[k] / len[k]));
-            for k in 0..4 {
-                let j = 4 * batch + k;
-                let (tri, w) = (j / 7, rule[j % 7].1);
-                let jacobian = flat_normal.dot(p[k]) / (len[k] * len[k] * len[k]);
-                for (s, fk) in sums[tri].iter_mut().zip(f[k]) {
-                    *s += w * areas[tri] * (fk * jacobian);
-                }
-            }
-        }
-        sums
+        let node = |t: usize, i: usize| {
+            let (tri, (b, w)) = (&tris[t], rule[i]);
+            let p = tri[0] * b[0] + tri[1] * b[1] + tri[2] * b[2];
+            let len = p.length();
+            let jacobian = flat_normal.dot(p) / (len * len * len);
+            (p / len, w * areas[t] * jacobian)
+        };
+        seven_point_sums(used, node, integrand)
     };
     let normals = |t: &[DVec3; 3]| ((t[0] + t[1] + t[2]).normalize(), widest_chord(t));
     adaptive_cubature(
@@ -1033,6 +1013,36 @@ pub fn integrate_over_normals(
             peaks,
         },
     )
+}
+
+/// The sums of a 7-point rule over the first `used` (1 to 4) of four
+/// regions: point i of region r is `node(r, i)`, the integrand's argument
+/// there and its weight. The integrand takes the points four at a time;
+/// the last batch is padded with the last point, whose repeats are dropped.
+fn seven_point_sums<P: Copy>(
+    used: usize,
+    node: impl Fn(usize, usize) -> (P, f64),
+    integrand: &dyn Fn([P; 4]) -> [Sums; 4],
+) -> [Sums; 4] {
+    let n = 7 * used;
+    let mut sums = [[0.0; 7]; 4];
+    for batch in 0..n.div_ceil(4) {
+        let nodes: [(P, f64); 4] = std::array::from_fn(|k| {
+            let j = (4 * batch + k).min(n - 1);
+            node(j / 7, j % 7)
+        });
+        let f = integrand(nodes.map(|(p, _)| p));
+        for (k, &(_, w)) in nodes.iter().enumerate() {
+            let j = 4 * batch + k;
+            if j >= n {
+                break;
+            }
+            for (s, fk) in sums[j / 7].iter_mut().zip(f[k]) {
+                *s += w * fk;
+            }
+        }
+    }
+    sums
 }
 
 /// A region of a patch's parameter domain that splits in four: a flat
@@ -1066,13 +1076,14 @@ impl Region for Rect {
     }
 }
 
-/// What the adaptive cubature needs of a patch: a rule's sums over four
-/// regions at once (whose points the integrand takes four at a time), a
+/// What the adaptive cubature needs of a patch: a rule's sums over the
+/// first 1 to 4 of four regions (whose points the integrand takes four at
+/// a time), a
 /// region's size on screen in pixels, its centre's unit normal and its
 /// width in normals (radians, about), and the lights' lobes (peak normal,
 /// angular width).
 struct Cubature<'a, R> {
-    rule: &'a dyn Fn(&[R; 4]) -> [Sums; 4],
+    rule: &'a dyn Fn(&[R; 4], usize) -> [Sums; 4],
     size_px: &'a dyn Fn(&R) -> f64,
     normals: &'a dyn Fn(&R) -> (DVec3, f64),
     peaks: &'a [(DVec3, f64)],
@@ -1105,7 +1116,7 @@ fn adaptive_cubature<R: Region>(root: R, c: &Cubature<R>) -> Vec<(R, Sums)> {
     // A node from its region and that region's whole sum.
     let make = |region: R, whole: Sums| {
         let quarters = region.quarters();
-        let parts = (c.rule)(&quarters);
+        let parts = (c.rule)(&quarters, 4);
         let sums: Sums = std::array::from_fn(|k| parts.iter().map(|p| p[k]).sum());
         Node {
             region,
@@ -1116,7 +1127,7 @@ fn adaptive_cubature<R: Region>(root: R, c: &Cubature<R>) -> Vec<(R, Sums)> {
             cover_gap: (sums[6] - whole[6]).abs(),
         }
     };
-    let mut nodes = vec![make(root, (c.rule)(&[root; 4])[0])];
+    let mut nodes = vec![make(root, (c.rule)(&[root; 4], 1)[0])];
     let mut split = vec![false];
     // Room for one more split: every leaf node holds four pieces.
     let mut leaves = 1usize;
