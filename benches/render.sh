@@ -40,12 +40,12 @@ assembly() {
   "$bin" fixtures "$work" --assembly "$n" >/dev/null
   "$bin" annotate -q "$work/assembly_$n.glb" -o "$work/assembly_${n}.annotated.glb"
 }
-# The same assembly with one edge break everywhere: assembly_N.r0.005.annotated.glb.
+# The same assembly with one edge break R everywhere: assembly_N.rR.annotated.glb.
 assembly_broken() {
-  local n=$1
+  local n=$1 r=$2
   assembly "$n"
-  [ -f "$work/assembly_${n}.r0.005.annotated.glb" ] && return
-  "$bin" annotate -q "$work/assembly_$n.glb" -o "$work/assembly_${n}.r0.005.annotated.glb" --radius 0.005
+  [ -f "$work/assembly_${n}.r${r}.annotated.glb" ] && return
+  "$bin" annotate -q "$work/assembly_$n.glb" -o "$work/assembly_${n}.r${r}.annotated.glb" --radius "$r"
 }
 cycles_face() { # scene → "seconds_at_1spp seconds_at_16spp"
   "$EDGEFLUX_BPY_PYTHON" plugins/blender/bench_cycles.py "$1" --width 1920 --height 1080 --spp 1 --spp 16 2>/dev/null \
@@ -74,10 +74,13 @@ fi
 if [[ " $parts " == *" B "* ]]; then
   printf "\nB. edge pass, 1920×1080, 4 lights\n%-10s %-10s %8s %8s %9s\n" triangles radius edges corners edges_s
   for n in 34000 340000; do
-    assembly_broken "$n"
     for radius in default 0.005; do
       scene="$work/assembly_${n}.annotated.glb"
-      [ "$radius" = default ] || scene="$work/assembly_${n}.r${radius}.annotated.glb"
+      assembly "$n"
+      if [ "$radius" != default ]; then
+        assembly_broken "$n" "$radius"
+        scene="$work/assembly_${n}.r${radius}.annotated.glb"
+      fi
       out=$("$bin" render "$scene" -o "$work/b.exr" --width 1920 --height 1080)
       read -r total faces edges < <(echo "$out" | times_of)
       count=$(echo "$out" | sed -n 's/.* triangles, \([0-9]*\) edges.*/\1/p')
