@@ -475,6 +475,21 @@ pub(super) fn draw_corner(
     prepared: &[Prepared],
     corner: &Corner,
 ) -> Vec<Splat> {
+    let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
+    if surely_hidden(scene, occluders, faces, corner, &own, &last_judged) {
+        return Vec::new();
+    }
+    draw_corner_in_full(scene, occluders, faces, prepared, corner)
+}
+
+/// [`draw_corner`] without the test that skips a hidden patch.
+fn draw_corner_in_full(
+    scene: &Scene,
+    occluders: &CutAway,
+    faces: &FaceBuffers,
+    prepared: &[Prepared],
+    corner: &Corner,
+) -> Vec<Splat> {
     let cam = &scene.camera;
     let mut out = EdgeSplats::new();
     let (r, centre) = (corner.radius, corner.centre);
@@ -636,6 +651,69 @@ pub(super) fn draw_corner(
         }
     }
     out.splats
+}
+
+/// Largest screen box, in base-sample cells, that [`surely_hidden`]
+/// looks over: a larger patch is drawn without the test.
+const HIDDEN_TEST_CELLS: usize = 64;
+
+/// Whether the face pass's buffers hide every point of `corner` that
+/// [`draw_corner`] would test (the patch's pieces and the face corners it
+/// cuts), so that its cubature and shadow rays can be skipped without
+/// changing a pixel. The patch lies within its ball's box (a saddle,
+/// within 3r of its axis point: |X − A| ≤ √5 r) and the face corners
+/// within their quadrilaterals. Every base-sample cell that their
+/// projections' screen box meets must see a triangle nearer than the
+/// nearest point of them ([`hidden_behind`] at that depth: it hides a
+/// farther point too) on whose plane no convex fillet's strip lies behind
+/// the box ([`CutAway::no_strip_behind`]: the sight past a cut-away corner,
+/// [`CutAway::seen_past_cut`], is then false there whatever the depth).
+/// Cells outside the frame hide what they hold, as they do for the pieces.
+fn surely_hidden(
+    scene: &Scene,
+    occluders: &CutAway,
+    faces: &FaceBuffers,
+    corner: &Corner,
+    own: &[(u32, DVec3)],
+    last_judged: &Cell<(u32, bool)>,
+) -> bool {
+    let cam = &scene.camera;
+    let reach = corner.radius * if corner.saddle.is_some() { 3.0 } else { 1.0 };
+    let ball = (0..8).map(|k| {
+        let sign = |bit: usize| if k & bit != 0 { 1.0 } else { -1.0 };
+        corner.centre + reach * DVec3::new(sign(1), sign(2), sign(4))
+    });
+    let quads = corner.face_corners.iter().flat_map(|(_, quad)| *quad);
+    let (mut lo, mut hi, mut nearest) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2], f64::INFINITY);
+    for p in ball.chain(quads) {
+        let Some((x, y, depth)) = cam.project(p) else {
+            return false;
+        };
+        (lo, hi) = ([lo[0].min(x), lo[1].min(y)], [hi[0].max(x), hi[1].max(y)]);
+        nearest = nearest.min(depth);
+    }
+    let n = faces.base as f64;
+    let cells = |lo: f64, hi: f64, size: usize| {
+        let first = (lo * n).floor().max(0.0) as usize;
+        let end = ((hi * n).floor() + 1.0).min(size as f64 * n).max(0.0) as usize;
+        first..end.max(first)
+    };
+    let (columns, rows) = (
+        cells(lo[0], hi[0], cam.width),
+        cells(lo[1], hi[1], cam.height),
+    );
+    if columns.len() * rows.len() > HIDDEN_TEST_CELLS {
+        return false;
+    }
+    let rect = [lo[0], hi[0], lo[1], hi[1]];
+    rows.flat_map(|j| columns.clone().map(move |i| (i, j)))
+        .all(|(i, j)| {
+            let at = ((i as f64 + 0.5) / n, (j as f64 + 0.5) / n, nearest);
+            match hidden_behind(scene, faces, own, &[], corner.vertex, at, last_judged) {
+                None => false,
+                Some(tri) => occluders.no_strip_behind(scene, tri, rect),
+            }
+        })
 }
 
 /// What four patch points X of normals n send: specular and diffuse flux
@@ -1236,6 +1314,74 @@ fn ordered(x: f64) -> u64 {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// [`surely_hidden`] skips only patches that would draw nothing. On
+    /// a generated assembly with one small edge break (most of whose
+    /// corners lie behind its other parts or its own faces) and on the
+    /// comparison scenes, every corner that it calls hidden, drawn in full, splats
+    /// nothing. Some corners must be called hidden and some drawn, or the
+    /// test proves nothing.
+    #[test]
+    fn corners_called_hidden_draw_nothing() {
+        use crate::render::face::tests::scene_annotated_with;
+        let dir = tempfile::tempdir().expect("temp dir");
+        let assembly = dir.path().join("assembly.glb");
+        let spec = crate::parts::SceneSpec::new("assembly", crate::parts::assembly(20_000));
+        crate::parts::write_scene(&spec, &assembly).expect("assembly written");
+        let edge_break = crate::AnnotateOptions {
+            radius: crate::annotate::RadiusSpec::Absolute(0.005),
+            ..Default::default()
+        };
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/comparison");
+        let mut scenes = vec![(assembly, Some(edge_break), 480, 270)];
+        for name in [
+            "cube_four_lights",
+            "box_subpixel",
+            "l_bracket_sun",
+            "hex_prism",
+        ] {
+            scenes.push((
+                root.join(format!("{name}.glb")),
+                Some(Default::default()),
+                160,
+                120,
+            ));
+        }
+        let (mut hidden, mut drawn, mut total) = (0usize, 0usize, 0usize);
+        for (path, options, w, h) in &scenes {
+            let (scene, bvh, prepared) = scene_annotated_with(path, *w, *h, options.as_ref());
+            let faces = crate::render::face::render_faces(
+                &scene,
+                &bvh,
+                &prepared,
+                Default::default(),
+                &indicatif::ProgressBar::hidden(),
+            );
+            let occluders = CutAway::new(&scene, &bvh);
+            let corners =
+                super::super::splat::trims_and_corners(&scene.edges, scene.extent).corners;
+            for corner in &corners {
+                let (own, last) = (corner.own(), Cell::new(NOT_SEEN));
+                let called_hidden = surely_hidden(&scene, &occluders, &faces, corner, &own, &last);
+                let splats = draw_corner_in_full(&scene, &occluders, &faces, &prepared, corner);
+                assert!(
+                    !called_hidden || splats.is_empty(),
+                    "{}: the corner at {:?} was called hidden but draws {} splats",
+                    path.display(),
+                    corner.vertex,
+                    splats.len()
+                );
+                hidden += usize::from(called_hidden);
+                drawn += usize::from(!splats.is_empty());
+                total += 1;
+            }
+        }
+        eprintln!("{total} corners: {hidden} called hidden, {drawn} drawn");
+        assert!(
+            hidden > 0 && drawn > 0,
+            "{hidden} hidden, {drawn} drawn of {total}"
+        );
+    }
 
     /// A one-point integrand taken four points at a time.
     fn four(f: impl Fn(DVec3) -> Sums) -> impl Fn([DVec3; 4]) -> [Sums; 4] {

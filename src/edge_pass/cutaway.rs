@@ -175,6 +175,52 @@ impl<'a> CutAway<'a> {
         !self.occluded(point - dir * eps, -dir, along - 2.0 * eps, own)
     }
 
+    /// Whether no point of triangle `tri`'s plane met by a ray through the
+    /// screen rectangle `rect` ([x0, x1] × [y0, y1]) lies in the strip of
+    /// one of its convex fillets. Then [`CutAway::seen_past_cut`] is
+    /// false for every point behind that rectangle that a sample on `tri`
+    /// hides. The rays through the rectangle meet the plane in the convex
+    /// quadrilateral of its corners' hits (the camera's map from screen
+    /// to a plane is projective, and its denominator, the ray's cosine to
+    /// the plane's normal, keeps the sign it has at the corners), and a
+    /// strip misses that quadrilateral when all four corners lie beyond
+    /// one side of it. False wherever that does not settle it.
+    pub fn no_strip_behind(&self, scene: &Scene, tri: u32, rect: [f64; 4]) -> bool {
+        let Some(strips) = self.strips_on(tri) else {
+            return true;
+        };
+        let [x0, x1, y0, y1] = rect;
+        let [a, b, c] =
+            scene.triangles[tri as usize].map(|v| scene.positions[v as usize].as_dvec3());
+        let Some(n) = (b - a).cross(c - a).try_normalize() else {
+            return false;
+        };
+        let rays = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)].map(|(x, y)| scene.camera.ray(x, y));
+        let facing = rays.map(|(_, d)| n.dot(d));
+        if !(facing.iter().all(|&f| f > 1e-12) || facing.iter().all(|&f| f < -1e-12)) {
+            return false;
+        }
+        let hits: [DVec3; 4] =
+            std::array::from_fn(|k| rays[k].0 + rays[k].1 * ((a - rays[k].0).dot(n) / facing[k]));
+        // Float32 positions: the hits and the strips agree to far less.
+        let tol = 1e-7 * scene.extent;
+        strips.iter().all(|&i| {
+            let e = &self.edges[i as usize];
+            let (t_dir, len) = axis(e);
+            let Some(across) = n.cross(t_dir).try_normalize() else {
+                return false;
+            };
+            let reach = strip_reach(e) + tol;
+            let along = hits.map(|x| (x - e.p0).dot(t_dir));
+            // |x − P0 − along T| ≥ |(x − P0)·across| for x anywhere.
+            let side = hits.map(|x| (x - e.p0).dot(across));
+            along.iter().all(|&u| u < -tol)
+                || along.iter().all(|&u| u > len + tol)
+                || side.iter().all(|&v| v >= reach)
+                || side.iter().all(|&v| v <= -reach)
+        })
+    }
+
     /// The convex fillets whose strips lie on triangle `tri`, if any.
     fn strips_on(&self, tri: u32) -> Option<&[u32]> {
         let (&lo, &hi) = self
@@ -218,9 +264,14 @@ fn in_strip(e: &WorldEdge, x: DVec3) -> bool {
     if along < 0.0 || along > len {
         return false;
     }
+    (off - along * t_dir).length() < strip_reach(e)
+}
+
+/// How far from the sharp edge [`in_strip`] reaches: the strip's width
+/// r tan(θ/2), with SLACK.
+fn strip_reach(e: &WorldEdge) -> f64 {
     let half = 0.5 * (e.phi[1] - e.phi[0]);
-    let width = e.radius * half.tan();
-    (off - along * t_dir).length() < width * (1.0 + SLACK) + SLACK * e.radius
+    e.radius * half.tan() * (1.0 + SLACK) + SLACK * e.radius
 }
 
 /// Whether the segment from `origin` along unit `dir` up to `reach` meets

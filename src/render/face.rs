@@ -1807,9 +1807,21 @@ pub(crate) mod tests {
         height: usize,
         annotated: bool,
     ) -> (Scene, Bvh, Vec<Prepared>) {
+        let options = annotated.then(crate::AnnotateOptions::default);
+        scene_annotated_with(path, width, height, options.as_ref())
+    }
+
+    /// [`fixture_scene`], its feature edges annotated in memory with
+    /// `options` when given.
+    pub(crate) fn scene_annotated_with(
+        path: &std::path::Path,
+        width: usize,
+        height: usize,
+        options: Option<&crate::AnnotateOptions>,
+    ) -> (Scene, Bvh, Vec<Prepared>) {
         let loaded = crate::load::load(path, &Default::default()).expect("fixture loads");
-        let stored = annotated.then(|| {
-            let annotation = crate::annotate(&loaded, &Default::default()).expect("annotates");
+        let stored = options.map(|options| {
+            let annotation = crate::annotate(&loaded, options).expect("annotates");
             crate::render::annotation_to_stored(&annotation)
         });
         let scene = super::super::scene::build(
