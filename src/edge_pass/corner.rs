@@ -1018,6 +1018,15 @@ fn spread_triangle(
     let [a, b, c] = if cross > 0.0 { [a, b, c] } else { [a, c, b] };
     let lo = |k: usize| a[k].min(b[k]).min(c[k]).floor() as i64;
     let hi = |k: usize| a[k].max(b[k]).max(c[k]).floor() as i64;
+    if lo(0) == hi(0) && lo(1) == hi(1) {
+        // Within one pixel (as most pieces of a sub-pixel patch are):
+        // all of it there, no clipping needed.
+        let (x, y) = (lo(0), lo(1));
+        if (0..w).contains(&x) && (0..h).contains(&y) {
+            add((y * w + x) as u32, 1.0);
+        }
+        return;
+    }
     let mut next = Polygon::unit_square();
     for py in lo(1).max(0)..=hi(1).min(h - 1) {
         for px in lo(0).max(0)..=hi(0).min(w - 1) {
