@@ -280,8 +280,16 @@ impl Saddle {
     /// X(ψ, t), N(ψ, t) and dA / (dψ dt) together (each sine and cosine
     /// taken once).
     pub fn frame(&self, psi: f64, t: f64) -> (DVec3, DVec3, f64) {
-        let (sin_t, cos_t) = super::trig::sin_cos(t);
-        let h = self.h(psi);
+        self.frame_of(super::trig::sin_cos(psi), super::trig::sin_cos(t))
+    }
+
+    /// [`Saddle::frame`] from the sines and cosines of ψ and t.
+    fn frame_of(
+        &self,
+        (sin_psi, cos_psi): (f64, f64),
+        (sin_t, cos_t): (f64, f64),
+    ) -> (DVec3, DVec3, f64) {
+        let h = cos_psi * self.start + sin_psi * self.across;
         let sr = self.sign * self.radius;
         (
             self.axis + sr * (2.0 - cos_t) * h - sr * sin_t * self.up,
@@ -898,11 +906,10 @@ fn draw_saddle(
     out: &mut EdgeSplats,
 ) {
     let r = saddle.radius;
-    let at = |params: [(f64, f64); 4]| {
-        let frames = params.map(|(psi, t)| saddle.frame(psi, t));
-        let (x, n) = (frames.map(|f| f.0), frames.map(|f| f.1));
+    let at = |points: [SaddlePoint; 4]| {
+        let (x, n) = (points.map(|p| p.0), points.map(|p| p.1));
         patch_sums4(cam, material, lit, x, n, |k| {
-            cam.area_scale(x[k]) * frames[k].2
+            cam.area_scale(x[k]) * points[k].2
         })
     };
     let root = ([0.0, saddle.sweep], [0.0, std::f64::consts::FRAC_PI_2]);
@@ -946,20 +953,47 @@ fn draw_saddle(
 fn saddle_cubature(
     saddle: &Saddle,
     root: Rect,
-    integrand: &dyn Fn([(f64, f64); 4]) -> [Sums; 4],
+    integrand: &dyn Fn([SaddlePoint; 4]) -> [Sums; 4],
     px_r: f64,
     peaks: &[(DVec3, f64)],
 ) -> Vec<(Rect, Sums)> {
     // Radon's rule on rectangles: point i of rectangle r, weighted by its
-    // rule weight and the rectangle's area in (ψ, t).
+    // rule weight and the rectangle's area in (ψ, t). Its seven points
+    // take three values of ψ and five of t: each sine and cosine is taken
+    // once per rectangle.
     let square = square_rule();
+    let distinct = |of: fn(&(f64, f64, f64)) -> f64| {
+        let mut values: Vec<f64> = Vec::new();
+        let index = square.map(|p| {
+            let v = of(&p);
+            values.iter().position(|&u| u == v).unwrap_or_else(|| {
+                values.push(v);
+                values.len() - 1
+            })
+        });
+        (values, index)
+    };
+    let ((a_values, a_index), (b_values, b_index)) = (distinct(|p| p.0), distinct(|p| p.1));
     let rule = |rects: &[Rect; 4], used: usize| -> [Sums; 4] {
-        let node = |r: usize, i: usize| {
-            let ((psi, t), (a, b, w)) = (rects[r], square[i]);
+        let points: [[(SaddlePoint, f64); 7]; 4] = std::array::from_fn(|r| {
+            let (psi, t) = rects[r.min(used - 1)];
             let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
-            ((psi[0] + a * dp, t[0] + b * dt), w * dp * dt)
-        };
-        seven_point_sums(used, node, integrand)
+            let trig_psi: [(f64, f64); 7] = std::array::from_fn(|k| {
+                a_values
+                    .get(k)
+                    .map_or((0.0, 1.0), |&a| super::trig::sin_cos(psi[0] + a * dp))
+            });
+            let trig_t: [(f64, f64); 7] = std::array::from_fn(|k| {
+                b_values
+                    .get(k)
+                    .map_or((0.0, 1.0), |&b| super::trig::sin_cos(t[0] + b * dt))
+            });
+            std::array::from_fn(|i| {
+                let frame = saddle.frame_of(trig_psi[a_index[i]], trig_t[b_index[i]]);
+                (frame, square[i].2 * dp * dt)
+            })
+        });
+        seven_point_sums(used, |r, i| points[r][i], integrand)
     };
     let size_px = |&(psi, t): &Rect| px_r * (2.0 * (psi[1] - psi[0])).max(t[1] - t[0]);
     let normals = |&(psi, t): &Rect| {
@@ -976,6 +1010,9 @@ fn saddle_cubature(
         },
     )
 }
+
+/// A saddle point's [`Saddle::frame`]: X, N and dA / (dψ dt).
+type SaddlePoint = (DVec3, DVec3, f64);
 
 /// Add the share `f` of a patch piece's sums `s` to `pixel`.
 fn add_share(out: &mut EdgeSplats, pixel: u32, s: &Sums, f: f64) {
@@ -1398,8 +1435,8 @@ mod tests {
     }
 
     /// A one-point saddle integrand taken four (ψ, t) at a time.
-    fn four2(f: impl Fn(f64, f64) -> Sums) -> impl Fn([(f64, f64); 4]) -> [Sums; 4] {
-        move |p| p.map(|(psi, t)| f(psi, t))
+    fn four2(f: impl Fn(SaddlePoint) -> Sums) -> impl Fn([SaddlePoint; 4]) -> [Sums; 4] {
+        move |p| p.map(&f)
     }
 
     /// GGX's D(N·H) (N·H) at N·H = `cos_h`, 0 behind: over the sphere of
@@ -1558,7 +1595,7 @@ mod tests {
             radius: 0.5,
             sign: -1.0,
         };
-        let area = |_: f64, t: f64| [saddle.area_element(t), 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let area = |(_, _, da): SaddlePoint| [da, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
         let cells = saddle_cubature(
             &saddle,
             ([0.0, 1.3], [0.0, FRAC_PI_2]),
@@ -1577,9 +1614,11 @@ mod tests {
                 DVec3::new(0.05, 0.02, 1.0),
             ] {
                 let h = h.normalize();
-                let lobe = |psi: f64, t: f64| {
-                    let d = projected_ggx(saddle.normal(psi, t).dot(h), alpha) * t.cos();
-                    [d, 0.0, 0.0, 0.0, 0.0, 0.0, t.cos()]
+                // cos t ≥ 0 for t in [−π/2, π/2]: the length of N across F.
+                let lobe = |(_, n, _): SaddlePoint| {
+                    let cos_t = (n - n.dot(saddle.up) * saddle.up).length();
+                    let d = projected_ggx(n.dot(h), alpha) * cos_t;
+                    [d, 0.0, 0.0, 0.0, 0.0, 0.0, cos_t]
                 };
                 let root = ([0.0, TAU], [-FRAC_PI_2, FRAC_PI_2]);
                 let t = totals(&saddle_cubature(
