@@ -975,24 +975,24 @@ fn saddle_cubature(
     };
     let ((a_values, a_index), (b_values, b_index)) = (distinct(|p| p.0), distinct(|p| p.1));
     let rule = |rects: &[Rect; 4], used: usize| -> [Sums; 4] {
-        let points: [[(SaddlePoint, f64); 7]; 4] = std::array::from_fn(|r| {
-            let (psi, t) = rects[r.min(used - 1)];
+        // Filled in place: built by value, the 1.8 KB of frames were
+        // copied about (5% of the corner patches' time).
+        let mut points = [[((DVec3::ZERO, DVec3::ZERO, 0.0), 0.0); 7]; 4];
+        let mut trig_psi = [(0.0, 1.0); 7];
+        let mut trig_t = [(0.0, 1.0); 7];
+        for (cell, &(psi, t)) in points.iter_mut().zip(&rects[..used]) {
             let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
-            let trig_psi: [(f64, f64); 7] = std::array::from_fn(|k| {
-                a_values
-                    .get(k)
-                    .map_or((0.0, 1.0), |&a| super::trig::sin_cos(psi[0] + a * dp))
-            });
-            let trig_t: [(f64, f64); 7] = std::array::from_fn(|k| {
-                b_values
-                    .get(k)
-                    .map_or((0.0, 1.0), |&b| super::trig::sin_cos(t[0] + b * dt))
-            });
-            std::array::from_fn(|i| {
+            for (trig, &a) in trig_psi.iter_mut().zip(&a_values) {
+                *trig = super::trig::sin_cos(psi[0] + a * dp);
+            }
+            for (trig, &b) in trig_t.iter_mut().zip(&b_values) {
+                *trig = super::trig::sin_cos(t[0] + b * dt);
+            }
+            for (i, point) in cell.iter_mut().enumerate() {
                 let frame = saddle.frame_of(trig_psi[a_index[i]], trig_t[b_index[i]]);
-                (frame, square[i].2 * dp * dt)
-            })
-        });
+                *point = (frame, square[i].2 * dp * dt);
+            }
+        }
         seven_point_sums(used, |r, i| points[r][i], integrand)
     };
     let size_px = |&(psi, t): &Rect| px_r * (2.0 * (psi[1] - psi[0])).max(t[1] - t[0]);
