@@ -943,8 +943,9 @@ fn draw_saddle(
     }
 }
 
-/// ∫∫ `integrand`(ψ, t) dψ dt over a saddle's parameter rectangle `root`
-/// (the integrand taking four (ψ, t) at a time): Radon's 7-point rule
+/// ∫∫ `integrand` dψ dt over a saddle's parameter rectangle `root` (the
+/// integrand taking four points' frames at a time, [`SaddlePoint`]):
+/// Radon's 7-point rule
 /// (degree 5, [`square_rule`]), refined by
 /// [`adaptive_cubature`] with cells' sizes on screen from `px_r` (pixels
 /// per unit length times the radius: a cell's sides are at most 2r dψ
@@ -1434,7 +1435,7 @@ mod tests {
         move |n| n.map(&f)
     }
 
-    /// A one-point saddle integrand taken four (ψ, t) at a time.
+    /// A one-point saddle integrand taken four frames at a time.
     fn four2(f: impl Fn(SaddlePoint) -> Sums) -> impl Fn([SaddlePoint; 4]) -> [Sums; 4] {
         move |p| p.map(&f)
     }

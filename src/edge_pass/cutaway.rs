@@ -202,7 +202,8 @@ impl<'a> CutAway<'a> {
         }
         let hits: [DVec3; 4] =
             std::array::from_fn(|k| rays[k].0 + rays[k].1 * ((a - rays[k].0).dot(n) / facing[k]));
-        // Float32 positions: the hits and the strips agree to far less.
+        // These hits and seen_past_cut's (at points inside the rectangle)
+        // differ by round-off; the margin covers it many times over.
         let tol = 1e-7 * scene.extent;
         strips.iter().all(|&i| {
             let e = &self.edges[i as usize];
