@@ -1397,13 +1397,7 @@ mod tests {
         let (mut hidden, mut drawn, mut total) = (0usize, 0usize, 0usize);
         for (path, options, w, h) in &scenes {
             let (scene, bvh, prepared) = scene_annotated_with(path, *w, *h, options.as_ref());
-            let faces = crate::render::face::render_faces(
-                &scene,
-                &bvh,
-                &prepared,
-                Default::default(),
-                &indicatif::ProgressBar::hidden(),
-            );
+            let faces = crate::render::face::tests::default_faces(&scene, &bvh, &prepared);
             let occluders = CutAway::new(&scene, &bvh);
             let corners =
                 super::super::splat::trims_and_corners(&scene.edges, scene.extent).corners;

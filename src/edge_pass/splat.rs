@@ -1607,13 +1607,7 @@ mod tests {
             let path = root.join(format!("fixtures/comparison/{name}.glb"));
             let (scene, bvh, prepared) =
                 crate::render::face::tests::scene_of(&path, 160, 120, true);
-            let faces = crate::render::face::render_faces(
-                &scene,
-                &bvh,
-                &prepared,
-                Default::default(),
-                &indicatif::ProgressBar::hidden(),
-            );
+            let faces = crate::render::face::tests::default_faces(&scene, &bvh, &prepared);
             for e in &scene.edges {
                 let (own, last) = (own_faces(e), Cell::new(NOT_SEEN));
                 for _ in 0..64 {

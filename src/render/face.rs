@@ -1811,6 +1811,18 @@ pub(crate) mod tests {
         scene_annotated_with(path, width, height, options.as_ref())
     }
 
+    /// The face pass of a test scene at the default sampling, without a
+    /// progress bar.
+    pub(crate) fn default_faces(scene: &Scene, bvh: &Bvh, prepared: &[Prepared]) -> FaceBuffers {
+        render_faces(
+            scene,
+            bvh,
+            prepared,
+            Default::default(),
+            &indicatif::ProgressBar::hidden(),
+        )
+    }
+
     /// [`fixture_scene`], its feature edges annotated in memory with
     /// `options` when given.
     pub(crate) fn scene_annotated_with(
