@@ -687,13 +687,11 @@ fn surely_hidden(
 ) -> bool {
     let cam = &scene.camera;
     let reach = corner.radius * if corner.saddle.is_some() { 3.0 } else { 1.0 };
-    let ball = (0..8).map(|k| {
-        let sign = |bit: usize| if k & bit != 0 { 1.0 } else { -1.0 };
-        corner.centre + reach * DVec3::new(sign(1), sign(2), sign(4))
-    });
+    let pad = DVec3::splat(reach);
+    let ball = crate::render::solids::box_corners(corner.centre - pad, corner.centre + pad);
     let quads = corner.face_corners.iter().flat_map(|(_, quad)| *quad);
     let (mut lo, mut hi, mut nearest) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2], f64::INFINITY);
-    for p in ball.chain(quads) {
+    for p in ball.into_iter().chain(quads) {
         let Some((x, y, depth)) = cam.project(p) else {
             return false;
         };

@@ -189,14 +189,9 @@ impl Solids {
             .bounds
             .iter()
             .map(|&(lo, hi)| {
-                (0..8).all(|k| {
-                    let corner = DVec3::new(
-                        if k & 1 == 0 { lo.x } else { hi.x },
-                        if k & 2 == 0 { lo.y } else { hi.y },
-                        if k & 4 == 0 { lo.z } else { hi.z },
-                    );
-                    camera.to_camera(corner).z > camera.znear
-                })
+                box_corners(lo, hi)
+                    .iter()
+                    .all(|&corner| camera.to_camera(corner).z > camera.znear)
             })
             .collect();
         use rayon::prelude::*;
@@ -226,6 +221,17 @@ fn corrected(positions: &[Vec3], t: &[u32; 3], mirrored: bool) -> [DVec3; 3] {
     } else {
         [a, b, c]
     }
+}
+
+/// The eight corners of the box [lo, hi].
+pub(crate) fn box_corners(lo: DVec3, hi: DVec3) -> [DVec3; 8] {
+    std::array::from_fn(|k| {
+        DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
 }
 
 #[cfg(test)]
