@@ -961,18 +961,24 @@ fn saddle_cubature(
     // take three values of ψ and five of t: each sine and cosine is taken
     // once per rectangle.
     let square = square_rule();
+    // (The values, how many, and each point's; no allocation per patch.)
     let distinct = |of: fn(&(f64, f64, f64)) -> f64| {
-        let mut values: Vec<f64> = Vec::new();
+        let (mut values, mut count) = ([0.0; 7], 0);
         let index = square.map(|p| {
             let v = of(&p);
-            values.iter().position(|&u| u == v).unwrap_or_else(|| {
-                values.push(v);
-                values.len() - 1
-            })
+            values[..count]
+                .iter()
+                .position(|&u| u == v)
+                .unwrap_or_else(|| {
+                    values[count] = v;
+                    count += 1;
+                    count - 1
+                })
         });
-        (values, index)
+        (values, count, index)
     };
-    let ((a_values, a_index), (b_values, b_index)) = (distinct(|p| p.0), distinct(|p| p.1));
+    let ((a_values, a_count, a_index), (b_values, b_count, b_index)) =
+        (distinct(|p| p.0), distinct(|p| p.1));
     let rule = |rects: &[Rect; 4], used: usize| -> [Sums; 4] {
         // Filled in place: built by value, the 1.8 KB of frames were
         // copied about (5% of the corner patches' time).
@@ -981,10 +987,10 @@ fn saddle_cubature(
         let mut trig_t = [(0.0, 1.0); 7];
         for (cell, &(psi, t)) in points.iter_mut().zip(&rects[..used]) {
             let (dp, dt) = (psi[1] - psi[0], t[1] - t[0]);
-            for (trig, &a) in trig_psi.iter_mut().zip(&a_values) {
+            for (trig, &a) in trig_psi.iter_mut().zip(&a_values[..a_count]) {
                 *trig = super::trig::sin_cos(psi[0] + a * dp);
             }
-            for (trig, &b) in trig_t.iter_mut().zip(&b_values) {
+            for (trig, &b) in trig_t.iter_mut().zip(&b_values[..b_count]) {
                 *trig = super::trig::sin_cos(t[0] + b * dt);
             }
             for (i, point) in cell.iter_mut().enumerate() {
