@@ -1221,26 +1221,31 @@ fn shadowed_edge_against_brute_force(
 /// surface integral that shadows each element
 /// (`shadowed_edge_against_brute_force`), with the tolerances of the
 /// unshadowed check (`edge_layer_matches_a_brute_force_surface_integral`:
-/// flux 0.1%, RMSE 1%).
+/// flux 0.1%, RMSE 1%), but for the cove's flux (below).
 /// - A post stands behind a long low block. A sun from behind and to the
 ///   left throws the post's shadow over the block's front top edge, its
 ///   sides oblique to the edge: the lit length ends between the pass's
 ///   light nodes (8 px apart), where linear interpolation spread the step
-///   over their distance. Measured: flux +0.008%, RMSE 0.51% over 256
+///   over their distance. Measured: flux +0.003%, RMSE 0.45% over 255
 ///   pixels; with the nodes only, no nodes added about the boundaries,
 ///   RMSE 2.4%.
-/// - Printed, not asserted: the plate with a boss and a pocket, lit only
-///   by its low front light (the boss-and-pocket scene's light 2). The
-///   pocket's front rim shadows the floor cove at the back wall's foot,
-///   the boundary across the cove's section between the lobe's peak (in
-///   shadow) and the wall (lit). With one shadow ray per section, at the
-///   peak, that cove was dark. Measured now: flux −0.73%, RMSE 5.7% over
-///   its 34 pixels, the rest within 0.3% but for a pixel 8 px from the
-///   pocket's corner, 16% dark. With light nodes at every splat step
-///   (LIGHT_PX 0.5) that pixel is within 0.2%, so the light changes
-///   there between two nodes that agree on every light's reach (perhaps a
-///   shadow from the pocket's corner that comes and goes; not yet
-///   confirmed); it is printed, not held.
+/// - The plate with a boss and a pocket, lit only by its low front light
+///   (the boss-and-pocket scene's light 2). The pocket's front rim
+///   shadows the floor cove at the back wall's foot, the boundary across
+///   the cove's section between the lobe's peak (in shadow) and the wall
+///   (lit). With one shadow ray per section, at the peak, that cove was
+///   dark. Measured: flux +0.23%, RMSE 0.36% over its 34 pixels. Its
+///   brightest pixel, a few pixels from the edge's end, was 16% dark (RMSE
+///   5.7%): the light nodes agreed on which lights reach the section (its
+///   peak in shadow, its wall side lit), so no node was added between
+///   them, and the steps interpolated across a shadow boundary that moved
+///   across the cove. Nodes are now added where the lit part moves
+///   (`LitRanges::moved_from`). Held to RMSE 1%, and to flux 0.5%: the
+///   brute force's own flux here converges only as 1/N in the elements
+///   across the fillet, since the shadow boundary cuts each row of them
+///   and a row's lit share is resolved to one element (ours against it
+///   at 400, 800 and 1600 elements per pixel across: +0.23%, +0.04%,
+///   −0.06%, RMSE 0.36%, 0.18%, 0.18%; extrapolated, about −0.16%).
 ///
 /// The brute force takes 400 elements per pixel of the fillet's width
 /// across (at 100 the pocket's cove, its shadow boundary near the lobe's
@@ -1270,17 +1275,15 @@ fn shadow_boundaries_on_a_fillet_match_a_brute_force_integral() {
     }];
     // The pocket floor's back cove: y = 0.4, z = 0.04.
     let back_cove = |p: glam::DVec3| (p.y - 0.4).abs() < 1e-6 && (p.z - 0.04).abs() < 1e-6;
-    // (part, which edge, whether held to the tolerances)
-    type Case<'a> = (&'a SceneSpec, &'a dyn Fn(glam::DVec3) -> bool, bool);
-    let cases: [Case; 2] = [(&post, &front_top, true), (&pocket, &back_cove, false)];
-    for (spec, on_edge, held) in cases {
+    // (part, which edge, its flux tolerance)
+    type Case<'a> = (&'a SceneSpec, &'a dyn Fn(glam::DVec3) -> bool, f64);
+    let cases: [Case; 2] = [(&post, &front_top, 0.001), (&pocket, &back_cove, 0.005)];
+    for (spec, on_edge, flux_tolerance) in cases {
         let (flux, rmse, n, lit, dark) = shadowed_edge_against_brute_force(spec, on_edge);
         let name = &spec.name;
-        eprintln!("{name}: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels ({lit} lit, {dark} in shadow){}", if held { "" } else { " (printed only)" });
+        eprintln!("{name}: flux {flux:+.5}, relative RMSE {rmse:.4} over {n} pixels ({lit} lit, {dark} in shadow)");
         assert!(lit > 20, "{name}: {lit} lit pixels");
-        if held {
-            assert!(flux.abs() < 0.001, "{name}: flux {flux}");
-            assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
-        }
+        assert!(flux.abs() < flux_tolerance, "{name}: flux {flux}");
+        assert!(rmse < 0.01, "{name}: relative RMSE {rmse}");
     }
 }

@@ -49,6 +49,8 @@ pub struct LitRanges {
     ranges: [[f64; 2]; MAX_RANGES],
     count: usize,
     peak_lit: bool,
+    /// The section [a, b] probed.
+    section: [f64; 2],
 }
 
 impl LitRanges {
@@ -66,6 +68,40 @@ impl LitRanges {
     /// Whether no part of the section is lit.
     pub fn is_empty(&self) -> bool {
         self.count == 0
+    }
+
+    /// How far the lit part moved from `other`'s, of the same fillet
+    /// elsewhere along its edge: the measure (in φ) of the normal angles
+    /// lit in one and not the other, within the part of the section both
+    /// share. A shadow boundary that moves across the section by δ
+    /// counts δ; one that enters it from an end, how far in it reaches.
+    /// Where no shadow falls, or the whole section is dark in both, it
+    /// is 0, however the section's facing limits move.
+    pub fn moved_from(&self, other: &LitRanges) -> f64 {
+        let lo = self.section[0].max(other.section[0]);
+        let hi = self.section[1].min(other.section[1]);
+        if hi <= lo {
+            return 0.0;
+        }
+        let within = |r: &[f64; 2]| (r[0].max(lo), r[1].min(hi));
+        let length = |x: &LitRanges| {
+            x.ranges()
+                .iter()
+                .map(|r| {
+                    let (a, b) = within(r);
+                    (b - a).max(0.0)
+                })
+                .sum::<f64>()
+        };
+        let mut both = 0.0;
+        for p in self.ranges() {
+            for q in other.ranges() {
+                let (a, b) = within(p);
+                let (c, d) = within(q);
+                both += (b.min(d) - a.max(c)).max(0.0);
+            }
+        }
+        length(self) + length(other) - 2.0 * both
     }
 
     fn push(&mut self, lo: f64, hi: f64) {
@@ -99,7 +135,10 @@ fn lit_ranges_to(
     bisections: usize,
     mut reaches: impl FnMut(f64) -> bool,
 ) -> LitRanges {
-    let mut out = LitRanges::default();
+    let mut out = LitRanges {
+        section: [a, b],
+        ..LitRanges::default()
+    };
     if b <= a {
         return out;
     }
@@ -194,5 +233,28 @@ mod tests {
         check(lit_ranges(a, b, 5.0, |p| p > 0.9), &[[0.9, b]]);
         // An empty section has no lit part.
         assert!(lit_ranges(b, a, 0.8, |_| true).is_empty());
+    }
+
+    /// How far the lit part moved, against the ranges' own arithmetic: a
+    /// boundary's shift, a shadow entering from an end, and none where
+    /// only the section's facing limits move (to the bisection's
+    /// precision, one 2^−10 step of the probes' spacing per boundary).
+    #[test]
+    fn measures_how_far_the_lit_part_moved() {
+        let tol = 2.0 * 1.6 / 1024.0;
+        let near = |got: f64, want: f64| assert!((got - want).abs() <= tol, "{got} against {want}");
+        let all = lit_ranges(0.0, 1.6, 0.8, |_| true);
+        let narrower = lit_ranges(0.2, 1.5, 0.8, |_| true);
+        near(all.moved_from(&narrower), 0.0);
+        let dark = lit_ranges(0.0, 1.6, 0.8, |_| false);
+        near(dark.moved_from(&lit_ranges(0.1, 1.6, 0.8, |_| false)), 0.0);
+        let wall_side = |at: f64| lit_ranges(0.0, 1.6, 0.5, move |p| p > at);
+        near(wall_side(1.1).moved_from(&wall_side(0.9)), 0.2);
+        near(wall_side(0.9).moved_from(&wall_side(1.1)), 0.2);
+        near(all.moved_from(&wall_side(0.4)), 0.4);
+        // Both boundaries of a shadow over the middle.
+        let middle = |lo: f64, hi: f64| lit_ranges(0.0, 1.6, 0.8, move |p| !(lo..=hi).contains(&p));
+        near(middle(0.6, 1.0).moved_from(&middle(0.5, 1.2)), 0.3);
+        near(dark.moved_from(&all), 1.6);
     }
 }
