@@ -125,12 +125,18 @@ for name, cfg in scenes.items():
                        capture_output=True, check=True)
         points.append((spp, t, json.load(open(f"{d}/m.json"))["metrics"][key]))
     # Per-sample time from the largest render; error at N samples from the
-    # measured points, extrapolated beyond them with error ∝ N^-1/2.
+    # measured points: between the two that bracket ours, interpolated as a
+    # power law (straight in log N, log error); below the first, taken as
+    # the first; beyond them, extrapolated with error ∝ N^-1/2.
     per_spp = points[-1][1] / points[-1][0]
-    hit = next((p for p in points if p[2] <= ours), None)
-    if hit is not None:
-        spp_eq = hit[0]
-        note = "measured"
+    hit = next((i for i, p in enumerate(points) if p[2] <= ours), None)
+    if hit == 0:
+        spp_eq = points[0][0]
+        note = "measured (at most the fewest samples tried)"
+    elif hit is not None:
+        (n0, _, e0), (n1, _, e1) = points[hit - 1], points[hit]
+        spp_eq = n0 * (n1 / n0) ** (math.log(e0 / ours) / math.log(e0 / e1))
+        note = f"interpolated between {n0} and {n1} spp"
     else:
         spp_eq = points[-1][0] * (points[-1][2] / ours) ** 2
         note = "extrapolated (error ∝ N^-1/2 from 1024 spp; the reference's own noise is a floor)"

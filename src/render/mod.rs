@@ -143,10 +143,10 @@ impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "rendered in {:.2} s (faces {:.2} s, edges {:.2} s): {} triangles, {} edges ({} in view), {} corner{}, {} light{}{}, camera {}",
-            self.seconds,
-            self.face_seconds,
-            self.edge_seconds,
+            "rendered in {} s (faces {} s, edges {} s): {} triangles, {} edges ({} in view), {} corner{}, {} light{}{}, camera {}",
+            three_digits(self.seconds),
+            three_digits(self.face_seconds),
+            three_digits(self.edge_seconds),
             self.triangles,
             self.edges,
             self.edges_drawn,
@@ -158,6 +158,20 @@ impl std::fmt::Display for Summary {
             self.camera
         )
     }
+}
+
+/// Seconds to three significant digits (at least one decimal): 12.3,
+/// 1.23, 0.123, 0.0123. A small scene's passes take hundredths of a
+/// second, and the benchmarks read their times from the summary.
+fn three_digits(seconds: f64) -> String {
+    let decimals = if seconds >= 10.0 {
+        1
+    } else if seconds > 0.0 {
+        (2.0 - seconds.log10().floor()).clamp(2.0, 6.0) as usize
+    } else {
+        2
+    };
+    format!("{seconds:.decimals$}")
 }
 
 fn progress_bar(quiet: bool, label: &'static str) -> indicatif::ProgressBar {
@@ -414,7 +428,17 @@ pub fn render_file(
 
 #[cfg(test)]
 mod tests {
-    use super::faces_left;
+    use super::{faces_left, three_digits};
+
+    /// The summary's times keep three significant digits.
+    #[test]
+    fn times_print_to_three_digits() {
+        let printed = [12.345, 1.2345, 0.12345, 0.012345, 0.0, 9.999].map(three_digits);
+        assert_eq!(
+            printed,
+            ["12.3", "1.23", "0.123", "0.0123", "0.00", "10.00"]
+        );
+    }
 
     /// The faces keep their light less the strips' area times the strips'
     /// own radiance when samples told it; else the pixel's mean stands for
