@@ -14,8 +14,9 @@
 //! top back edge, whose rim light passes 2 mm above the plate's filleted
 //! back edge, kept 3% of the band flux that Cycles renders for the
 //! bevelled part. The face pass keeps the sharp solid's shadows: its truth
-//! is the unbevelled render. Concave fillets (coves), which add material
-//! in front of their faces, are not tested.
+//! is the unbevelled render. Concave fillets (coves) add material in front
+//! of their faces and cut no strip out of what shadows others; for their
+//! own shadow rays see [`CutAway::fillet_lit`].
 
 use std::f64::consts::TAU;
 
@@ -97,8 +98,16 @@ impl<'a> CutAway<'a> {
     /// bevel cuts away between its faces' planes: the ray leaves that
     /// wedge through one of them, and what it meets before (the faces' own
     /// neighbours, the next facet of a tessellated rim) is no longer
-    /// there. It starts where it leaves. Either kind of fillet is never
-    /// shadowed by its own two triangles.
+    /// there. It starts where it leaves, and its own two triangles do not
+    /// shadow it.
+    ///
+    /// A concave fillet (a cove) lies outside the sharp solid, in front of
+    /// its faces, which the bevel cuts back by their strips. Its own
+    /// triangles shadow it beyond their strips (a light behind one face's
+    /// plane, grazing the other: that face stands between it and the
+    /// cove), and the cove shadows itself where the ray meets its own arc
+    /// again. A hit inside one of its own strips is not there: the ray
+    /// meets the arc first ([`cove_shadows_itself`]).
     pub fn fillet_lit(&self, e: &WorldEdge, x: DVec3, n: DVec3, light: &Light, eps: f64) -> bool {
         let Some(inc) = light.incident(x) else {
             return false;
@@ -120,7 +129,19 @@ impl<'a> CutAway<'a> {
         } else {
             f64::INFINITY
         };
-        reach <= 0.0 || !self.occluded(origin, l, reach, &e.faces)
+        if reach <= 0.0 {
+            return true;
+        }
+        if !e.concave {
+            return !self.occluded(origin, l, reach, &e.faces);
+        }
+        if cove_shadows_itself(e, origin, l, reach) {
+            return false;
+        }
+        !self.bvh.occluded_where(origin, l, reach, &[], &|tri, t| {
+            let own_strip = e.faces.contains(&tri) && in_strip(e, origin + l * t);
+            !own_strip && self.counts(tri, origin, l, t, reach)
+        })
     }
 
     /// Whether a blend point that the face pass's buffers hide behind
@@ -275,15 +296,28 @@ fn strip_reach(e: &WorldEdge) -> f64 {
     e.radius * half.tan() * (1.0 + SLACK) + SLACK * e.radius
 }
 
+/// Whether a ray from a point of cove `e` (lifted off it, `origin`) along
+/// unit `dir` up to `reach` meets the cove again: a ray into the cove's
+/// circle leaves it through the circle's other side, and is shadowed
+/// there if that point lies on the arc (the solid between the arc and the
+/// sharp corner stands in its way).
+fn cove_shadows_itself(e: &WorldEdge, origin: DVec3, dir: DVec3, reach: f64) -> bool {
+    e.concave && meets_arc(e, origin, dir, reach)
+}
+
 /// Whether the segment from `origin` along unit `dir` up to `reach` meets
-/// the convex fillet of `e`: the cylinder of radius r about its axis
-/// P − b r / cos(θ/2), at a normal within its sweep and along the edge.
+/// the fillet of `e`: the cylinder of radius r about its axis
+/// P ∓ b r / cos(θ/2) (− convex, + concave), at a normal within its sweep
+/// and along the edge.
 fn meets_arc(e: &WorldEdge, origin: DVec3, dir: DVec3, reach: f64) -> bool {
     let (t_dir, len) = axis(e);
     let (phi0, phi1) = (e.phi[0], e.phi[1]);
     let half = 0.5 * (phi1 - phi0);
     let normal = |phi: f64| phi.cos() * e.u + phi.sin() * e.w;
-    let centre = e.p0 - normal(phi0 + half) * (e.radius / half.cos().max(1e-6));
+    // X = centre ± r N(φ): the normal points out of the cylinder on a
+    // convex fillet and into it on a cove.
+    let sign = if e.concave { -1.0 } else { 1.0 };
+    let centre = e.p0 - sign * normal(phi0 + half) * (e.radius / half.cos().max(1e-6));
     let across = |v: DVec3| v - v.dot(t_dir) * t_dir;
     let (a, b) = (across(dir), across(origin - centre));
     // |b + s a|² = r².
@@ -302,7 +336,7 @@ fn meets_arc(e: &WorldEdge, origin: DVec3, dir: DVec3, reach: f64) -> bool {
         .any(|s| {
             let y = origin + dir * s;
             let along = (y - e.p0).dot(t_dir);
-            let n = across(y - centre) / e.radius;
+            let n = sign * across(y - centre) / e.radius;
             // The normal's angle, by whole turns next to the sweep's
             // middle (a sweep may run past ±π).
             let phi = n.dot(e.w).atan2(n.dot(e.u));
@@ -358,5 +392,158 @@ mod tests {
         let o = target - d * 1.0;
         assert!(meets_arc(&e, o, d, 10.0), "a ray at the arc meets it");
         assert!(!meets_arc(&e, o, d, 0.5), "but not before it reaches it");
+    }
+
+    /// The cove of an L bracket (its inside corner, radius 0.1), lit by
+    /// suns from every direction: `fillet_lit` against the exact answer in
+    /// the bracket's cross-section, where a ray from the cove is blocked
+    /// by the cove's own arc (the solid between arc and corner) or by
+    /// either inner face beyond its strip. Rays that pass within 0.3 of
+    /// the inner faces' far ends (rounded there, and past them open) or
+    /// leave the bracket's length are skipped. On the solid bracket a ray
+    /// let through its own triangles meets the solid's far side; on the
+    /// open sheet of its two inner faces alone (a surface model) nothing
+    /// stops it there. With the cove's own triangles ignored, as before,
+    /// the sheet had 950 of its 1925 rays wrong (of 964 in shadow).
+    #[test]
+    fn a_cove_is_shadowed_by_its_own_faces_and_arc() {
+        use crate::parts::PartMesh;
+        // Profile in (x, y): the inner corner at (1, 1), the floor y = 1
+        // out to x = 4, the wall x = 1 up to y = 4; extruded 4 along z.
+        let solid = crate::parts::l_bracket(4.0, 4.0, 1.0, 4.0);
+        let quad = |c: [[f32; 3]; 4], n: [f32; 3]| PartMesh {
+            positions: c.iter().map(|&p| glam::Vec3::from(p)).collect(),
+            normals: vec![glam::Vec3::from(n); 4],
+            indices: vec![0, 1, 2, 0, 2, 3],
+        };
+        let mut sheet = quad(
+            [
+                [1.0, 1.0, 0.0],
+                [1.0, 1.0, 4.0],
+                [4.0, 1.0, 4.0],
+                [4.0, 1.0, 0.0],
+            ],
+            [0.0, 1.0, 0.0],
+        );
+        let wall = quad(
+            [
+                [1.0, 1.0, 0.0],
+                [1.0, 4.0, 0.0],
+                [1.0, 4.0, 4.0],
+                [1.0, 1.0, 4.0],
+            ],
+            [1.0, 0.0, 0.0],
+        );
+        sheet.append(&wall, glam::Vec3::ZERO);
+        for (name, mesh) in [("solid", solid), ("sheet", sheet)] {
+            cove_against_its_cross_section(name, mesh);
+        }
+    }
+
+    fn cove_against_its_cross_section(name: &str, mesh: crate::parts::PartMesh) {
+        use crate::render::face::tests::scene_annotated_with;
+        use crate::render::scene::Light;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("l.glb");
+        crate::parts::write_scene(&crate::parts::SceneSpec::new(name, mesh), &path).unwrap();
+        let options = crate::AnnotateOptions {
+            radius: crate::annotate::RadiusSpec::Absolute(0.1),
+            ..Default::default()
+        };
+        let (scene, bvh, _) = scene_annotated_with(&path, 64, 64, Some(&options));
+        let occluders = CutAway::new(&scene, &bvh);
+        let e = scene.edges.iter().find(|e| e.concave).expect("the cove");
+        assert_eq!(scene.edges.iter().filter(|e| e.concave).count(), 1);
+        let r = e.radius;
+        assert!((r - 0.1).abs() < 1e-6, "radius {r}");
+        let (t_dir, len) = axis(e);
+        // The cross-section's coordinates: x and y of the profile.
+        let (cx, cy) = (1.0 + r, 1.0 + r);
+        let exact = |x: DVec3, l: DVec3| -> Option<bool> {
+            let (px, py, lx, ly) = (x.x, x.y, l.x, l.y);
+            let q = lx * lx + ly * ly;
+            let mut blocked = false;
+            let mut hits: Vec<f64> = Vec::new();
+            // The circle again: |p − c + s l|² = r², p on it.
+            if q > 1e-12 {
+                let s = -2.0 * ((px - cx) * lx + (py - cy) * ly) / q;
+                let (hx, hy) = (px + s * lx, py + s * ly);
+                // On the arc: the quarter nearer the corner.
+                if s > 1e-9 && hx <= cx + 1e-9 && hy <= cy + 1e-9 {
+                    blocked = true;
+                    hits.push(s);
+                }
+            }
+            // The floor y = 1 beyond its strip, and the wall x = 1.
+            if ly < 0.0 {
+                let s = (1.0 - py) / ly;
+                let hx = px + s * lx;
+                if (cx..=4.0).contains(&hx) {
+                    blocked = true;
+                    hits.push(s);
+                }
+                if (hx - 4.0).abs() < 0.3 {
+                    return None;
+                }
+            }
+            if lx < 0.0 {
+                let s = (1.0 - px) / lx;
+                let hy = py + s * ly;
+                if (cy..=4.0).contains(&hy) {
+                    blocked = true;
+                    hits.push(s);
+                }
+                if (hy - 4.0).abs() < 0.3 {
+                    return None;
+                }
+            }
+            // Where the ray meets the section's boundary, it must lie
+            // within the bracket's length, away from its ends.
+            let along = |s: f64| (x + l * s - e.p0).dot(t_dir);
+            if hits.iter().any(|&s| !(0.3..=len - 0.3).contains(&along(s))) {
+                return None;
+            }
+            Some(!blocked)
+        };
+        let mut rng = crate::test_rng::XorShift::new(0xC0FE_0D15_EA5E_0001);
+        let (mut checked, mut lit, mut wrong) = (0, 0, Vec::new());
+        for _ in 0..4000 {
+            let l = loop {
+                let mut c = || 2.0 * rng.unit() - 1.0;
+                let v = DVec3::new(c(), c(), c());
+                if (0.01..=1.0).contains(&v.length_squared()) {
+                    break v.normalize();
+                }
+            };
+            let phi = e.phi[0] + (e.phi[1] - e.phi[0]) * rng.unit();
+            let n = phi.cos() * e.u + phi.sin() * e.w;
+            let half = 0.5 * (e.phi[1] - e.phi[0]);
+            let bis = (e.phi[0] + half).cos() * e.u + (e.phi[0] + half).sin() * e.w;
+            let along = len * (0.3 + 0.4 * rng.unit());
+            let x = e.p0 + t_dir * along + bis * (r / half.cos()) - r * n;
+            if n.dot(l) <= 1e-3 {
+                continue;
+            }
+            let Some(want) = exact(x, l) else {
+                continue;
+            };
+            let sun = Light::Sun {
+                direction: -l,
+                irradiance: [1.0; 3],
+            };
+            let got = occluders.fillet_lit(e, x, n, &sun, 1e-7);
+            checked += 1;
+            lit += usize::from(want);
+            if got != want {
+                wrong.push((phi, l, want));
+            }
+        }
+        eprintln!("{name}: {checked} rays, {lit} lit, {} wrong", wrong.len());
+        assert!(checked > 1000 && lit > 100 && checked - lit > 100);
+        assert!(
+            wrong.is_empty(),
+            "{name}: {:?}",
+            &wrong[..wrong.len().min(5)]
+        );
     }
 }
