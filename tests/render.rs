@@ -39,6 +39,10 @@ const CORNERS_WITHOUT_EXACT_REFERENCE: &[(&str, &str)] = &[
         "its corners join 60° and 90° fillets: Blender's patch there is built from elliptic profiles and the harness makes only the fillets exact, so our rolling-ball patch has no exact reference",
     ),
     (
+        "angle_sweep",
+        "its corners join fillets of 30°, 60°, 105°, 120° and 150° with 90° rims: Blender's patch there is built from elliptic profiles and the harness makes only the fillets exact, so our rolling-ball patch has no exact reference",
+    ),
+    (
         "l_bracket_sun",
         "its two vertices on the concave edge are saddle patches, the rolling ball's torus round the cove; Blender's Bevel builds another surface there (its vertices up to 0.20 r off the torus, 0.13 r on average) and the harness makes only the fillets exact, so the saddles have no exact reference",
     ),
@@ -821,31 +825,14 @@ fn mitred_rims_match_a_brute_force_surface_integral() {
 /// at 90°, so for the other angles this is the exact-arc reference we have.
 #[test]
 fn radius_and_angle_sweep_against_brute_force() {
-    use edgeflux::parts::{extrude, SceneSpec};
-    use glam::Vec2;
+    use edgeflux::parts::SceneSpec;
     let dir = tempfile::tempdir().unwrap();
     let (w, h) = (320usize, 240usize);
-    let profile = |turn_deg: f32| -> Vec<Vec2> {
-        if turn_deg < 130.0 {
-            // A regular polygon turns by 360°/n at each corner.
-            let n = (360.0 / turn_deg).round() as usize;
-            edgeflux::parts::circle(Vec2::ZERO, 0.5, n)
-        } else {
-            // An isosceles triangle whose apex turns by turn_deg.
-            let apex = (180.0 - turn_deg).to_radians();
-            let half = apex / 2.0;
-            vec![
-                Vec2::new(0.0, 0.6),
-                Vec2::new(-0.9 * half.tan(), -0.3),
-                Vec2::new(0.9 * half.tan(), -0.3),
-            ]
-        }
-    };
     let mut table = String::new();
     let mut failures = Vec::new();
     for turn in [30.0f32, 60.0, 90.0, 120.0, 150.0] {
         for r_px in [0.2f64, 1.0, 3.0, 8.0] {
-            let mut spec = SceneSpec::new("prism", extrude(&profile(turn), &[], 0.8, 0.0));
+            let mut spec = SceneSpec::new("prism", edgeflux::parts::turning_prism(turn, 0.8));
             spec.view_direction = glam::Vec3::new(0.7, 0.5, 1.2);
             let annotated = annotated_prism(dir.path(), spec, r_px, h, 20.0);
             let (frame, truth, keep) = render_with_brute_force(&annotated, w, h, 20.0, 60.0, false);

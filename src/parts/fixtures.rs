@@ -111,10 +111,11 @@ pub fn write_fixtures(dir: &std::path::Path) -> crate::Result<Vec<std::path::Pat
 
 /// The Cycles comparison scenes kept in `fixtures/comparison/`: (name,
 /// scene). Each sets its fillet radius through node extras
-/// (`edgeflux_radius`), so that annotating with the defaults reproduces it.
-/// Between them they cover point, spot and directional lights, metal and
-/// dielectric, cast shadows, convex and concave, 90° and 60° edges, and
-/// fillets from sub-pixel to several pixels wide at the resolutions in
+/// (`edgeflux_radius`), so that annotating with
+/// [`comparison_annotate_options`] reproduces it. Between them they cover
+/// point, spot and directional lights, metal and dielectric, cast shadows,
+/// convex and concave, edges turning by 30° to 150°, and fillets from
+/// sub-pixel to several pixels wide at the resolutions in
 /// `fixtures/comparison/scenes.json`.
 pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     let radius = |r: f32| Some(serde_json::json!({ "edgeflux_radius": r }));
@@ -172,13 +173,58 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
         outer: 0.55,
     }];
     shaft.node_extras = radius(0.015);
+    // The turning-angle sweep: four upright prisms in a row whose side
+    // edges turn by 30°, 60°, 120° and 150° (the last a triangle, its base
+    // corners 105°), their rims 90°, r ≈ 2.4 px at 320×240 (the mask
+    // round each corner grows with the tangent offset r·tan(θ/2), 8.8 px
+    // at 150°, so a wider fillet would leave little of its edge unmasked;
+    // each edge is about 110 px long). Each prism
+    // is turned about its axis so that one swept edge faces the camera.
+    // Annotated at 20° (`comparison_annotate_options`), since its 30°
+    // edges lie on the default threshold.
+    let view = Vec3::new(0.35, 0.35, 1.0);
+    let bearing = view.z.atan2(view.x); // the camera's, in the ground plane
+    let upright = glam::Quat::from_rotation_x(-std::f32::consts::FRAC_PI_2);
+    let mut sweep = PartMesh::default();
+    for (k, turn) in [30.0f32, 60.0, 120.0, 150.0].into_iter().enumerate() {
+        // turning_prism puts a swept vertex at bearing 0 (the regular
+        // polygons) or 90° (the triangle's apex); upright maps the
+        // profile's (x, y) to (x, −z), so bearing b faces direction
+        // (cos b, 0, −sin b), which must be the view's (x, z) part.
+        let vertex_bearing = if turn < 130.0 {
+            0.0
+        } else {
+            90f32.to_radians()
+        };
+        let spin = glam::Quat::from_rotation_z(-bearing - vertex_bearing);
+        let prism = turning_prism(turn, 3.0).rotated(upright * spin);
+        sweep.append(&prism, Vec3::new(1.25 * k as f32, 0.0, 0.0));
+    }
+    let mut angles = SceneSpec::new("angle_sweep", sweep);
+    angles.base_color = [0.85, 0.85, 0.9, 1.0];
+    angles.roughness = 0.3;
+    angles.view_direction = view;
+    angles.node_extras = radius(0.06);
     vec![
         ("cube_four_lights", cube),
         ("box_subpixel", subpixel),
         ("l_bracket_sun", bracket),
         ("hex_prism", hex),
         ("spot_dielectric", shaft),
+        ("angle_sweep", angles),
     ]
+}
+
+/// The annotation settings of comparison scene `name`: the defaults, but
+/// for the angle sweep, whose 30° edges lie on the default 30° threshold.
+pub fn comparison_annotate_options(name: &str) -> crate::AnnotateOptions {
+    match name {
+        "angle_sweep" => crate::AnnotateOptions {
+            angle_deg: 20.0,
+            ..Default::default()
+        },
+        _ => crate::AnnotateOptions::default(),
+    }
 }
 
 /// Write every comparison scene into `dir` as `NAME.glb`, annotated with
@@ -196,7 +242,7 @@ pub fn write_comparison_scenes(dir: &std::path::Path) -> crate::Result<Vec<std::
             &path,
             &path,
             &crate::ReadOptions::default(),
-            &crate::AnnotateOptions::default(),
+            &comparison_annotate_options(name),
             &crate::write::WriteOptions { in_place: true },
         )?;
         written.push(path);

@@ -11,8 +11,8 @@ mod fixtures;
 pub mod scene;
 
 pub use fixtures::{
-    boss_and_pocket_scene, comparison_scenes, demo_scene, fixture_scenes, write_comparison_scenes,
-    write_fixtures,
+    boss_and_pocket_scene, comparison_annotate_options, comparison_scenes, demo_scene,
+    fixture_scenes, write_comparison_scenes, write_fixtures,
 };
 
 pub use scene::{write_scene, Light, SceneSpec};
@@ -42,6 +42,15 @@ impl PartMesh {
             .extend(other.positions.iter().map(|&p| p + offset));
         self.normals.extend_from_slice(&other.normals);
         self.indices.extend(other.indices.iter().map(|&i| i + base));
+    }
+
+    /// This mesh turned by `rotation` about the origin.
+    pub fn rotated(&self, rotation: glam::Quat) -> PartMesh {
+        PartMesh {
+            positions: self.positions.iter().map(|&p| rotation * p).collect(),
+            normals: self.normals.iter().map(|&n| rotation * n).collect(),
+            indices: self.indices.clone(),
+        }
     }
 
     fn vertex(&mut self, p: Vec3, n: Vec3) -> u32 {
@@ -237,6 +246,26 @@ pub fn hex_prism(flats: f32, height: f32) -> PartMesh {
         .map(|i| corner * Vec2::from_angle(PI / 6.0 + i as f32 * PI / 3.0))
         .collect();
     extrude(&outer, &[], height, SMOOTH_DEG)
+}
+
+/// A prism (height `height` along z, flat-shaded) whose side edges turn
+/// by `turn_deg`: a regular polygon of 360°/`turn_deg` sides about a
+/// circle of radius 0.5 up to 130°, beyond it an isosceles triangle whose
+/// apex turns by `turn_deg` (its base corners by less). Its rims turn by
+/// 90°.
+pub fn turning_prism(turn_deg: f32, height: f32) -> PartMesh {
+    let profile = if turn_deg < 130.0 {
+        let n = (360.0 / turn_deg).round() as usize;
+        circle(Vec2::ZERO, 0.5, n)
+    } else {
+        let half = (180.0 - turn_deg).to_radians() / 2.0;
+        vec![
+            Vec2::new(0.0, 0.6),
+            Vec2::new(-0.9 * half.tan(), -0.3),
+            Vec2::new(0.9 * half.tan(), -0.3),
+        ]
+    };
+    extrude(&profile, &[], height, 0.0)
 }
 
 /// A rectangular plate with round holes at the given centres.
