@@ -216,14 +216,23 @@ fn annotating_twice_gives_the_same_bytes() {
 }
 
 /// Everything we did not touch survives: the JSON outside our additions,
-/// and the original buffer bytes.
+/// and the original buffer bytes. An annotated fixture is annotated again
+/// at the angle it was annotated with (the angle sweep's is 20°), so that
+/// its own accessors come back the same.
 #[test]
 fn everything_else_in_the_file_survives() {
     for file in fixture_scenes(6) {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out.glb");
-        run_ok(&[&"annotate", &file, &"-o", &out]);
         let before = load(&file, &ReadOptions::default()).unwrap().document;
+        let stored_angle = before.json["meshes"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find_map(|m| m["extras"]["edgeflux_v1"]["settings"]["angle_deg"].as_f64())
+            .unwrap_or(30.0)
+            .to_string();
+        run_ok(&[&"annotate", &file, &"-o", &out, &"--angle", &stored_angle]);
         let after = load(&out, &ReadOptions::default()).unwrap().document;
         for key in [
             "asset",
