@@ -107,7 +107,7 @@ impl<'a> CutAway<'a> {
     /// plane, grazing the other: that face stands between it and the
     /// cove), and the cove shadows itself where the ray meets its own arc
     /// again. A hit inside one of its own strips is not there: the ray
-    /// meets the arc first ([`cove_shadows_itself`]).
+    /// meets the arc first (`cove_shadows_itself`).
     pub fn fillet_lit(&self, e: &WorldEdge, x: DVec3, n: DVec3, light: &Light, eps: f64) -> bool {
         let Some(inc) = light.incident(x) else {
             return false;
