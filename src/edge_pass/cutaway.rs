@@ -474,27 +474,19 @@ mod tests {
                     hits.push(s);
                 }
             }
-            // The floor y = 1 beyond its strip, and the wall x = 1.
-            if ly < 0.0 {
-                let s = (1.0 - py) / ly;
-                let hx = px + s * lx;
-                if (cx..=4.0).contains(&hx) {
-                    blocked = true;
-                    hits.push(s);
-                }
-                if (hx - 4.0).abs() < 0.3 {
-                    return None;
-                }
-            }
-            if lx < 0.0 {
-                let s = (1.0 - px) / lx;
-                let hy = py + s * ly;
-                if (cy..=4.0).contains(&hy) {
-                    blocked = true;
-                    hits.push(s);
-                }
-                if (hy - 4.0).abs() < 0.3 {
-                    return None;
+            // The floor y = 1 beyond its strip, then the wall x = 1: the
+            // same test with x and y swapped (n across the plane, t along).
+            for (pn, ln, pt, lt, ct) in [(py, ly, px, lx, cx), (px, lx, py, ly, cy)] {
+                if ln < 0.0 {
+                    let s = (1.0 - pn) / ln;
+                    let h = pt + s * lt;
+                    if (ct..=4.0).contains(&h) {
+                        blocked = true;
+                        hits.push(s);
+                    }
+                    if (h - 4.0).abs() < 0.3 {
+                        return None;
+                    }
                 }
             }
             // Where the ray meets the section's boundary, it must lie
