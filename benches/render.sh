@@ -106,7 +106,7 @@ for name, cfg in scenes.items():
     w, h = str(cfg["width"]), str(cfg["height"])
     glb = f"fixtures/comparison/{cfg['scene']}"
     ref = f"fixtures/comparison/references/{name}"
-    sub = ["--subpixel"] if name == "box_subpixel" else []
+    sub = ["--subpixel"] if cfg.get("subpixel") else []
     key = "rel_rmse_blur3" if sub else "rel_rmse"
     out = subprocess.run([bin, "render", glb, "-o", f"{work}/{name}.exr", "--width", w, "--height", h],
                          capture_output=True, text=True, check=True).stdout

@@ -6,7 +6,7 @@
 //! (`plugins/blender/reference.py`, noise recorded in each reference.json)
 //! with the tolerances of the issues: face flux 1% and relative RMSE 3%;
 //! edge flux 3%, band flux 5% on edges with at least 1% of the flux and
-//! per-pixel RMSE 10% (3×3-blurred for the sub-pixel scene); composite MAE
+//! per-pixel RMSE 10% (3×3-blurred for the scenes marked subpixel); composite MAE
 //! 2% of its mean. Each reference's measured noise is held under the
 //! bounds of scenes.json, set below these tolerances (suite.py check). A
 //! check a build does not yet meet goes in KNOWN_FAILURES, with its
@@ -109,7 +109,8 @@ fn layers_match_cycles_on_every_comparison_scene() {
         let frame = render(&loaded, &options).unwrap();
         let out = dir.path().join(format!("{name}.exr"));
         write_frame(&frame, &out, &options).unwrap();
-        let subpixel = name == "box_subpixel";
+        // Fillets under a pixel wide: the per-pixel RMSE after a 3×3 blur.
+        let subpixel = spec["subpixel"].as_bool().unwrap_or(false);
         // With the corners' pixels included: the edge and composite layers
         // against the whole reference, corner patches and all.
         for layer in [Layer::Edge, Layer::Composite] {

@@ -111,12 +111,12 @@ pub fn write_fixtures(dir: &std::path::Path) -> crate::Result<Vec<std::path::Pat
 
 /// The Cycles comparison scenes kept in `fixtures/comparison/`: (name,
 /// scene). Each sets its fillet radius through node extras
-/// (`edgeflux_radius`), so that annotating with
-/// [`comparison_annotate_options`] reproduces it. Between them they cover
-/// point, spot and directional lights, metal and dielectric, cast shadows,
-/// convex and concave, edges turning by 30° to 150°, and fillets from
-/// sub-pixel to several pixels wide at the resolutions in
-/// `fixtures/comparison/scenes.json`.
+/// (`edgeflux_radius`), so that annotating with the defaults reproduces it
+/// (at 20° for the angle sweep, whose 30° edges lie on the default
+/// threshold). Between them they cover point, spot and directional lights,
+/// metal and dielectric, cast shadows, convex and concave, edges turning
+/// by 30° to 150°, and fillet radii from 0.2 px to 8 px at the resolutions
+/// in `fixtures/comparison/scenes.json`.
 pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     let radius = |r: f32| Some(serde_json::json!({ "edgeflux_radius": r }));
     // The paper's figure: a cube under four point lights.
@@ -125,6 +125,9 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     cube.roughness = 0.35;
     cube.view_direction = Vec3::new(1.0, 0.8, 1.3);
     cube.node_extras = radius(0.03);
+    let mut eight = cube.clone();
+    eight.name = "cube_eight_px".into();
+    eight.node_extras = radius(0.065);
     // Metal box whose fillets are about half a pixel wide at 160×120. Its
     // roughness is 0.3: at 0.15 the highlights shrink to sub-pixel glints
     // whose Cycles noise stayed at 4% of the total flux (full layer) even at
@@ -132,6 +135,12 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     let mut subpixel = SceneSpec::new("box_subpixel", box_part(Vec3::new(1.0, 0.8, 0.6)));
     subpixel.roughness = 0.3;
     subpixel.node_extras = radius(0.007);
+    // The radius sweep's two ends, as the issue names them: the same box
+    // with fillets of 0.2 px at 160×120, and the cube with fillets of 8 px
+    // at 320×240 (both as the cube and the box above, but for the radius).
+    let mut fifth = subpixel.clone();
+    fifth.name = "box_fifth_px".into();
+    fifth.node_extras = radius(0.0028);
     // L-bracket: a concave edge, a sun casting the upright's shadow on the
     // foot, and a point light; blue dielectric.
     let mut bracket = SceneSpec::new("l_bracket_sun", l_bracket(1.2, 1.0, 0.25, 0.8));
@@ -208,6 +217,8 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     vec![
         ("cube_four_lights", cube),
         ("box_subpixel", subpixel),
+        ("box_fifth_px", fifth),
+        ("cube_eight_px", eight),
         ("l_bracket_sun", bracket),
         ("hex_prism", hex),
         ("spot_dielectric", shaft),
@@ -217,7 +228,7 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
 
 /// The annotation settings of comparison scene `name`: the defaults, but
 /// for the angle sweep, whose 30° edges lie on the default 30° threshold.
-pub fn comparison_annotate_options(name: &str) -> crate::AnnotateOptions {
+fn comparison_annotate_options(name: &str) -> crate::AnnotateOptions {
     match name {
         "angle_sweep" => crate::AnnotateOptions {
             angle_deg: 20.0,
@@ -228,7 +239,8 @@ pub fn comparison_annotate_options(name: &str) -> crate::AnnotateOptions {
 }
 
 /// Write every comparison scene into `dir` as `NAME.glb`, annotated with
-/// the default settings; returns the paths written.
+/// the default settings (the angle sweep at 20°); returns the paths
+/// written.
 pub fn write_comparison_scenes(dir: &std::path::Path) -> crate::Result<Vec<std::path::PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|source| crate::Error::Write {
         file: dir.to_path_buf(),

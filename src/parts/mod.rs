@@ -11,8 +11,8 @@ mod fixtures;
 pub mod scene;
 
 pub use fixtures::{
-    boss_and_pocket_scene, comparison_annotate_options, comparison_scenes, demo_scene,
-    fixture_scenes, write_comparison_scenes, write_fixtures,
+    boss_and_pocket_scene, comparison_scenes, demo_scene, fixture_scenes, write_comparison_scenes,
+    write_fixtures,
 };
 
 pub use scene::{write_scene, Light, SceneSpec};

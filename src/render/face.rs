@@ -1853,8 +1853,8 @@ pub(crate) mod tests {
         (scene, bvh, prepared)
     }
 
-    /// The first five comparison scenes (not the angle sweep, added later)
-    /// and the spur gear (default view and rig).
+    /// Five of the comparison scenes (not the angle sweep and the radius
+    /// sweep's ends, added later) and the spur gear (default view and rig).
     fn fixture_files() -> Vec<std::path::PathBuf> {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut files: Vec<std::path::PathBuf> = [
