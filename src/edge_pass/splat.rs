@@ -162,9 +162,13 @@ pub(super) struct EdgeSplats {
 }
 
 impl EdgeSplats {
+    /// Empty, and unallocated until the first splat: most edges of a large
+    /// assembly are culled or hidden and draw none (at 1M triangles, 334k
+    /// of 586k), and a capacity reserved for each cost its 576 bytes and
+    /// their page faults (the edge pass took 1.1× as long).
     pub(super) fn new() -> Self {
         EdgeSplats {
-            splats: Vec::with_capacity(16),
+            splats: Vec::new(),
             step_start: 0,
         }
     }
