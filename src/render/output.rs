@@ -62,6 +62,10 @@ pub fn write_exr(
         LayerAttributes::default(),
         Encoding {
             compression: Compression::ZIP16,
+            // Blocks compressed in parallel, but written in row order: the
+            // same render makes the same file, byte for byte (unordered,
+            // the order blocks finished in varied from run to run).
+            line_order: LineOrder::Increasing,
             ..Encoding::default()
         },
         AnyChannels::sort(list.into()),
@@ -130,4 +134,56 @@ pub fn contact_sheet(images: &[&image::RgbImage]) -> image::RgbImage {
         x += img.width() + gap;
     }
     sheet
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The same planes make the same file every time, on several threads:
+    /// the blocks are written in row order, as the header says.
+    #[test]
+    fn the_same_planes_write_the_same_bytes() {
+        let (w, h) = (512, 256);
+        let ids: Vec<u32> = (0..w * h).map(|i| (i as u32 * 2654435761) >> 20).collect();
+        let planes = || {
+            let wave = |k: f32| {
+                (0..w * h)
+                    .map(|i| ((i % w) as f32 * 0.05 * k).sin() * (i / w) as f32)
+                    .collect()
+            };
+            vec![
+                Plane {
+                    name: "face.R".into(),
+                    data: PlaneData::Float(wave(1.0)),
+                },
+                Plane {
+                    name: "edge.G".into(),
+                    data: PlaneData::Float(wave(3.0)),
+                },
+                Plane {
+                    name: "faceid".into(),
+                    data: PlaneData::Id(&ids),
+                },
+            ]
+        };
+        let dir = std::env::temp_dir().join(format!("edgeflux-exr-order-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let files: Vec<Vec<u8>> = (0..3)
+            .map(|k| {
+                let file = dir.join(format!("{k}.exr"));
+                pool.install(|| write_exr(&file, w, h, planes(), false))
+                    .unwrap();
+                std::fs::read(&file).unwrap()
+            })
+            .collect();
+        let meta = exr::meta::MetaData::read_from_file(dir.join("0.exr"), false).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(meta.headers[0].line_order, LineOrder::Increasing);
+        assert!(files.iter().all(|f| f == &files[0]), "the files differ");
+    }
 }
