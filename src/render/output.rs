@@ -145,7 +145,9 @@ mod tests {
     #[test]
     fn the_same_planes_write_the_same_bytes() {
         let (w, h) = (512, 256);
-        let ids: Vec<u32> = (0..w * h).map(|i| (i as u32 * 2654435761) >> 20).collect();
+        let ids: Vec<u32> = (0..w * h)
+            .map(|i| (i as u32).wrapping_mul(2654435761) >> 20)
+            .collect();
         let planes = || {
             let wave = |k: f32| {
                 (0..w * h)
