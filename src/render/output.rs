@@ -169,22 +169,20 @@ mod tests {
                 },
             ]
         };
-        let dir = std::env::temp_dir().join(format!("edgeflux-exr-order-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = tempfile::tempdir().unwrap();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(2)
             .build()
             .unwrap();
         let files: Vec<Vec<u8>> = (0..3)
             .map(|k| {
-                let file = dir.join(format!("{k}.exr"));
+                let file = dir.path().join(format!("{k}.exr"));
                 pool.install(|| write_exr(&file, w, h, planes(), false))
                     .unwrap();
                 std::fs::read(&file).unwrap()
             })
             .collect();
-        let meta = exr::meta::MetaData::read_from_file(dir.join("0.exr"), false).unwrap();
-        std::fs::remove_dir_all(&dir).unwrap();
+        let meta = exr::meta::MetaData::read_from_file(dir.path().join("0.exr"), false).unwrap();
         assert_eq!(meta.headers[0].line_order, LineOrder::Increasing);
         assert!(files.iter().all(|f| f == &files[0]), "the files differ");
     }
