@@ -68,8 +68,10 @@ enum Command {
     /// a geometry edge or shadow boundary crosses the pixel; where the
     /// shading is smooth, 2×2 of them are shaded), box-filtered
     /// like Cycles' BOX filter of width 1, and shaded with the Principled
-    /// BSDF Blender builds for a glTF material (a primitive without one
-    /// gets Cycles' default surface, diffuse grey 0.8, as in Blender),
+    /// BSDF Blender builds for a glTF material, its base colour and
+    /// metallic-roughness textures sampled as Cycles samples them (a
+    /// primitive without a material gets Cycles' default surface, diffuse
+    /// grey 0.8, as in Blender),
     /// under the file's KHR_lights_punctual lights (in Blender's units)
     /// with ray-traced shadows. Each annotated edge is then drawn as its fillet's exact
     /// reflected flux per pixel (the luminous wireframe), and where three

@@ -13,7 +13,7 @@ use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
 
 pub use container::{
-    parse_glb, percent_decode, stays_inside, BufferSource, Container, ReadOptions,
+    parse_glb, percent_decode, resolve_uri, stays_inside, BufferSource, Container, ReadOptions,
 };
 pub use scene::{walk_nodes, walk_scenes, Instance};
 

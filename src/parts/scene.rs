@@ -48,6 +48,50 @@ pub struct SceneSpec {
     pub lights: Vec<Light>,
     /// Extras for the mesh's node (e.g. `{"edgeflux_radius": 0.01}`).
     pub node_extras: Option<Value>,
+    /// Texture coordinates and the material's textures, if any.
+    pub textures: Option<TextureSpec>,
+}
+
+/// The material's textures of a [`SceneSpec`], with the mesh's texture
+/// coordinates (TEXCOORD_0). The images are embedded as PNG in the buffer
+/// and sampled with glTF's default sampler (linear, repeat).
+#[derive(Clone, Debug)]
+pub struct TextureSpec {
+    /// One per mesh vertex.
+    pub uvs: Vec<[f32; 2]>,
+    /// PNG bytes of `baseColorTexture` (sRGB).
+    pub base_color: Option<Vec<u8>>,
+    /// PNG bytes of `metallicRoughnessTexture` (G roughness, B metallic).
+    pub metallic_roughness: Option<Vec<u8>>,
+}
+
+/// PNG bytes of an RGB image of `width` × `height` (row 0 at the top).
+pub fn png_rgb(width: u32, height: u32, pixel: impl Fn(u32, u32) -> [u8; 3]) -> Vec<u8> {
+    let img = image::RgbImage::from_fn(width, height, |x, y| image::Rgb(pixel(x, y)));
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .expect("an in-memory PNG encodes");
+    out.into_inner()
+}
+
+/// Texture coordinates by box projection: each vertex takes the two world
+/// axes across its normal's dominant one, times `scale`.
+pub fn box_projection_uvs(mesh: &PartMesh, scale: f32) -> Vec<[f32; 2]> {
+    mesh.positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(p, n)| {
+            let a = n.abs();
+            let (u, v) = if a.x >= a.y && a.x >= a.z {
+                (p.z, p.y)
+            } else if a.y >= a.z {
+                (p.x, p.z)
+            } else {
+                (p.x, p.y)
+            };
+            [u * scale, v * scale]
+        })
+        .collect()
 }
 
 impl SceneSpec {
@@ -64,6 +108,7 @@ impl SceneSpec {
             yfov: 40f32.to_radians(),
             lights: Vec::new(),
             node_extras: None,
+            textures: None,
         }
     }
 }
@@ -142,6 +187,43 @@ pub fn write_scene(spec: &SceneSpec, path: &Path) -> Result<()> {
     let indices_at = bin.len();
     bin.extend(m.indices.iter().flat_map(|i| i.to_le_bytes()));
     let n = m.positions.len();
+    let indices_end = bin.len();
+    // Texture coordinates, then the images (4-byte aligned each).
+    let mut extra_views = Vec::new();
+    let mut extra_accessors = Vec::new();
+    let mut pbr = json!({
+        "baseColorFactor": spec.base_color, "metallicFactor": spec.metallic, "roughnessFactor": spec.roughness });
+    let mut attributes = json!({ "POSITION": 0, "NORMAL": 1 });
+    let (mut images, mut textures) = (Vec::new(), Vec::new());
+    if let Some(t) = &spec.textures {
+        assert_eq!(t.uvs.len(), n, "one texture coordinate per vertex");
+        let at = bin.len();
+        bin.extend(bytes_of(
+            &t.uvs.iter().flatten().copied().collect::<Vec<_>>(),
+        ));
+        extra_views.push(
+            json!({ "buffer": 0, "byteOffset": at, "byteLength": bin.len() - at, "target": 34962 }),
+        );
+        extra_accessors
+            .push(json!({ "bufferView": 3, "componentType": 5126, "count": n, "type": "VEC2" }));
+        attributes["TEXCOORD_0"] = json!(3);
+        for (key, png) in [
+            ("baseColorTexture", &t.base_color),
+            ("metallicRoughnessTexture", &t.metallic_roughness),
+        ] {
+            let Some(png) = png else { continue };
+            let at = bin.len();
+            bin.extend_from_slice(png);
+            while bin.len() % 4 != 0 {
+                bin.push(0);
+            }
+            extra_views.push(json!({ "buffer": 0, "byteOffset": at, "byteLength": png.len() }));
+            images
+                .push(json!({ "bufferView": 3 + extra_views.len() - 1, "mimeType": "image/png" }));
+            textures.push(json!({ "source": images.len() - 1, "sampler": 0 }));
+            pbr[key] = json!({ "index": textures.len() - 1 });
+        }
+    }
 
     let lights = if spec.lights.is_empty() {
         paper_lights(centre, dir, distance)
@@ -208,9 +290,8 @@ pub fn write_scene(spec: &SceneSpec, path: &Path) -> Result<()> {
                       "perspective": { "yfov": spec.yfov, "znear": distance * 0.01, "zfar": distance * 10.0,
                                        "aspectRatio": 4.0 / 3.0 } }],
         "meshes": [{ "name": spec.name, "primitives": [{
-            "attributes": { "POSITION": 0, "NORMAL": 1 }, "indices": 2, "material": 0 }] }],
-        "materials": [{ "name": format!("{} material", spec.name), "pbrMetallicRoughness": {
-            "baseColorFactor": spec.base_color, "metallicFactor": spec.metallic, "roughnessFactor": spec.roughness } }],
+            "attributes": attributes, "indices": 2, "material": 0 }] }],
+        "materials": [{ "name": format!("{} material", spec.name), "pbrMetallicRoughness": pbr }],
         "accessors": [
             { "bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": lo.to_array(), "max": hi.to_array() },
             { "bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3" },
@@ -219,10 +300,26 @@ pub fn write_scene(spec: &SceneSpec, path: &Path) -> Result<()> {
         "bufferViews": [
             { "buffer": 0, "byteOffset": 0, "byteLength": normals_at, "target": 34962 },
             { "buffer": 0, "byteOffset": normals_at, "byteLength": indices_at - normals_at, "target": 34962 },
-            { "buffer": 0, "byteOffset": indices_at, "byteLength": bin.len() - indices_at, "target": 34963 },
+            { "buffer": 0, "byteOffset": indices_at, "byteLength": indices_end - indices_at, "target": 34963 },
         ],
         "buffers": [buffer],
     });
+    let mut doc = doc;
+    if !extra_views.is_empty() {
+        doc["bufferViews"]
+            .as_array_mut()
+            .expect("an array")
+            .extend(extra_views);
+        doc["accessors"]
+            .as_array_mut()
+            .expect("an array")
+            .extend(extra_accessors);
+    }
+    if !images.is_empty() {
+        doc["images"] = json!(images);
+        doc["textures"] = json!(textures);
+        doc["samplers"] = json!([{}]);
+    }
     if glb {
         write_atomic(path, &glb_bytes(&doc, bin))
     } else {

@@ -684,7 +684,15 @@ fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded
     let m = scene.tri_material[tri as usize] as usize;
     let material = &scene.materials[m];
     let nv = n.dot(view);
-    let setup = prepared[m].setup(nv);
+    let textured;
+    let here = match scene.material_at(m, tri, u, v) {
+        None => &prepared[m],
+        Some(at) => {
+            textured = prepared[m].at(material, &at);
+            &textured
+        }
+    };
+    let setup = here.setup(nv);
     let mut rgb = material.emission;
     let (mut lit, mut facing) = (0u64, 0u64);
     let bit = |i: usize| if i < 64 { 1u64 << i } else { 0 };

@@ -19,6 +19,7 @@ pub mod output;
 pub mod scene;
 pub mod solids;
 pub mod strips;
+pub mod texture;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -251,7 +252,18 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
             scene
                 .materials
                 .iter()
-                .map(|m| m.prepare(options.model))
+                .enumerate()
+                .map(|(i, m)| {
+                    let prepared = m.prepare(options.model);
+                    // A roughness texture: the material at the tables'
+                    // roughness nodes, to prepare it at any roughness.
+                    match scene.material_textures.get(i) {
+                        Some(t) if t.metallic_roughness.is_some() => {
+                            prepared.with_roughness_nodes(m)
+                        }
+                        _ => prepared,
+                    }
+                })
                 .collect()
         },
     );

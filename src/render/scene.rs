@@ -15,9 +15,10 @@ use glam::{DMat3, DMat4, DVec3, Mat4, Vec3};
 use rayon::prelude::*;
 use serde_json::Value;
 
+use super::texture::{load_textures, MaterialTextures, Texture, TextureRef, Textures};
 use crate::annotate::AnnotatedEdge;
 use crate::error::{Error, Result};
-use crate::load::{walk_nodes, Loaded};
+use crate::load::{walk_nodes, Document, Loaded, PrimitiveRange};
 use crate::shade::principled::{Material, Surface, IOR};
 use crate::stored::StoredMesh;
 
@@ -355,6 +356,14 @@ pub struct Scene {
     pub face_normals: Vec<Vec3>,
     pub tri_material: Vec<u32>,
     pub materials: Vec<Material>,
+    /// Each material's textures (none for the materials edgeflux adds).
+    pub material_textures: Vec<MaterialTextures>,
+    /// The document's textures that materials use; `None` where one could
+    /// not be read (warned).
+    pub textures: Vec<Option<Texture>>,
+    /// Per-vertex texture coordinates of each TEXCOORD set that a texture
+    /// reads (empty for the others; zeros where a primitive lacks it).
+    pub texcoords: Vec<Vec<[f32; 2]>>,
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub edges: Vec<WorldEdge>,
@@ -369,6 +378,86 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The fillets of textured materials take the material where their
+    /// edge's midpoint lies: the mean of faces A and B there (base colour,
+    /// metallic and roughness each), as a material of its own per distinct
+    /// value, added after the file's. Along an edge the texture is not
+    /// followed.
+    fn give_edges_their_textures(&mut self) {
+        if !self.material_textures.iter().any(MaterialTextures::any) {
+            return;
+        }
+        let mut edges = std::mem::take(&mut self.edges);
+        let mut added: Vec<Material> = Vec::new();
+        let mut made: std::collections::HashMap<[u64; 6], u32> = Default::default();
+        'edges: for e in &mut edges {
+            let m = e.material as usize;
+            let mid = 0.5 * (e.p0 + e.p1);
+            let mut sides = [Material::default(); 2];
+            for (side, &tri) in sides.iter_mut().zip(&e.faces) {
+                let [a, b, c] =
+                    self.triangles[tri as usize].map(|i| self.positions[i as usize].as_dvec3());
+                let (u, v) = barycentric(a, b, c, mid);
+                let Some(here) = self.material_at(m, tri, u, v) else {
+                    continue 'edges;
+                };
+                *side = here;
+            }
+            let mut material = sides[0];
+            for k in 0..3 {
+                material.base_color[k] = 0.5 * (sides[0].base_color[k] + sides[1].base_color[k]);
+            }
+            material.metallic = 0.5 * (sides[0].metallic + sides[1].metallic);
+            material.roughness = 0.5 * (sides[0].roughness + sides[1].roughness);
+            let key = [
+                m as u64,
+                material.base_color[0].to_bits(),
+                material.base_color[1].to_bits(),
+                material.base_color[2].to_bits(),
+                material.metallic.to_bits(),
+                material.roughness.to_bits(),
+            ];
+            let first = self.materials.len();
+            e.material = *made.entry(key).or_insert_with(|| {
+                added.push(material);
+                (first + added.len() - 1) as u32
+            });
+        }
+        self.materials.extend(added);
+        self.edges = edges;
+    }
+
+    /// Material `m` at barycentric (u, v) of triangle `tri` (weights
+    /// 1 − u − v, u, v of its corners), its textures read there and
+    /// multiplied with its factors as Blender's importer wires them; `None`
+    /// when `m` has no texture.
+    pub fn material_at(&self, m: usize, tri: u32, u: f64, v: f64) -> Option<Material> {
+        let textures = self.material_textures.get(m)?;
+        if !textures.any() {
+            return None;
+        }
+        let corners = self.triangles[tri as usize];
+        let read = |r: &Option<TextureRef>| -> Option<[f64; 4]> {
+            let r = (*r)?;
+            let texture = self.textures[r.texture].as_ref()?;
+            let uvs = self.texcoords.get(r.texcoord).filter(|t| !t.is_empty())?;
+            let [a, b, c] = corners.map(|i| uvs[i as usize]);
+            let at = |k: usize| (1.0 - u - v) * a[k] as f64 + u * b[k] as f64 + v * c[k] as f64;
+            Some(texture.sample([at(0), at(1)]))
+        };
+        let mut material = self.materials[m];
+        if let Some(c) = read(&textures.base_color) {
+            for (k, b) in material.base_color.iter_mut().enumerate() {
+                *b *= c[k];
+            }
+        }
+        if let Some(t) = read(&textures.metallic_roughness) {
+            material.roughness *= t[1];
+            material.metallic *= t[2];
+        }
+        Some(material)
+    }
+
     /// Whether triangle `tri` lies in the plane through `point` of unit
     /// normal `normal`, facing either way: its normal within 1e-6 in
     /// cosine of ±`normal` (about 0.08°, the normals being float32) and
@@ -429,13 +518,6 @@ fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
                 .unwrap_or(d)
         };
         let base = rgb(pbr.and_then(|p| p.get("baseColorFactor")), [1.0; 3]);
-        for tex in ["baseColorTexture", "metallicRoughnessTexture"] {
-            if pbr.and_then(|p| p.get(tex)).is_some() {
-                warnings.push(format!(
-                    "materials[{i}].pbrMetallicRoughness.{tex}: textures are not supported yet; using the factors only"
-                ));
-            }
-        }
         for tex in ["normalTexture", "occlusionTexture", "emissiveTexture"] {
             if m.get(tex).is_some() {
                 warnings.push(format!(
@@ -578,6 +660,28 @@ pub fn build(
     let instances = crate::load::walk_scenes(doc)?;
     let mut materials = materials(loaded, &mut warnings);
     let file_materials = materials.len();
+    let Textures {
+        textures,
+        materials: mut material_textures,
+    } = load_textures(doc, &mut warnings);
+    material_textures.resize(file_materials, MaterialTextures::default());
+    let mut sets_used = Vec::new();
+    for t in &mut material_textures {
+        // A texture that could not be read leaves its slot to the factor.
+        for slot in [&mut t.base_color, &mut t.metallic_roughness] {
+            if slot.is_some_and(|r| textures[r.texture].is_none()) {
+                *slot = None;
+            }
+        }
+        for set in t.sets() {
+            if !sets_used.contains(&set) {
+                sets_used.push(set);
+            }
+        }
+    }
+    let max_set = sets_used.iter().copied().max().map_or(0, |s| s + 1);
+    let mut texcoords: Vec<Vec<[f32; 2]>> = vec![Vec::new(); max_set];
+    let mut warned_no_texcoord = false;
     // What Blender gives a primitive without a material: an empty slot,
     // which Cycles shades with its default surface; or, when the primitive
     // has vertex colours, a default Principled BSDF of the colours.
@@ -619,6 +723,9 @@ pub fn build(
         let first_vertex = positions.len() as u32;
         let first_triangle = triangles.len() as u32;
         positions.extend(mesh.positions.iter().map(|&p| world.transform_point3(p)));
+        for &set in &sets_used {
+            texcoords[set].resize(positions.len(), [0.0; 2]);
+        }
         match &mesh.normals {
             Some(ns) => normals.extend(ns.iter().map(|n| {
                 (normal_matrix * n.as_dvec3())
@@ -665,6 +772,19 @@ pub fn build(
                     }
                 }
             };
+            if let Some(textured) = material_textures.get(material as usize) {
+                for set in textured.sets() {
+                    read_texcoords(
+                        doc,
+                        mesh.index,
+                        prim,
+                        set,
+                        &mut texcoords[set][(first_vertex + prim.first_vertex) as usize..],
+                        &mut warned_no_texcoord,
+                        &mut warnings,
+                    )?;
+                }
+            }
             for t in 0..prim.triangle_count {
                 let tri = mesh.triangles[(prim.first_triangle + t) as usize];
                 let [a, b, c] = tri.map(|i| positions[(first_vertex + i) as usize].as_dvec3());
@@ -757,13 +877,16 @@ pub fn build(
             }
         }
     });
-    Ok(Scene {
+    let mut scene = Scene {
         positions,
         normals,
         triangles,
         face_normals,
         tri_material,
         materials,
+        material_textures,
+        textures,
+        texcoords,
         lights,
         camera,
         edges,
@@ -771,7 +894,72 @@ pub fn build(
         extent,
         warnings,
         default_lights,
-    })
+    };
+    scene.give_edges_their_textures();
+    Ok(scene)
+}
+
+/// Read TEXCOORD_`set` of a primitive into `out` (its vertices' slots);
+/// a primitive without it keeps zeros, as Cycles reads a missing UV map,
+/// with one warning.
+fn read_texcoords(
+    doc: &Document,
+    mesh: usize,
+    prim: &PrimitiveRange,
+    set: usize,
+    out: &mut [[f32; 2]],
+    warned: &mut bool,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    let path = format!(
+        "meshes[{mesh}].primitives[{}].attributes.TEXCOORD_{set}",
+        prim.primitive
+    );
+    let Some(index) = doc
+        .json
+        .pointer(&format!(
+            "/meshes/{mesh}/primitives/{}/attributes/TEXCOORD_{set}",
+            prim.primitive
+        ))
+        .and_then(Value::as_u64)
+    else {
+        if !*warned {
+            warnings.push(format!(
+                "{path}: missing, but its material's texture reads it; texture coordinates (0, 0) used"
+            ));
+            *warned = true;
+        }
+        return Ok(());
+    };
+    let decoded = crate::load::accessor::read_floats(doc, index as usize, &path, 2)?;
+    if decoded.count != prim.vertex_count as usize {
+        return Err(doc.invalid(
+            &path,
+            format!(
+                "has {} elements but POSITION has {}",
+                decoded.count, prim.vertex_count
+            ),
+        ));
+    }
+    for (slot, uv) in out.iter_mut().zip(decoded.values.chunks_exact(2)) {
+        *slot = [uv[0], uv[1]];
+    }
+    Ok(())
+}
+
+/// Barycentric weights (u, v) of `p` for corners b and c of triangle abc
+/// (a's weight 1 − u − v), of p's projection onto its plane.
+fn barycentric(a: DVec3, b: DVec3, c: DVec3, p: DVec3) -> (f64, f64) {
+    let (e1, e2, d) = (b - a, c - a, p - a);
+    let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d1, d2) = (d.dot(e1), d.dot(e2));
+    let det = d11 * d22 - d12 * d12;
+    if det.abs() <= 1e-300 {
+        return (1.0 / 3.0, 1.0 / 3.0);
+    }
+    let u = (d22 * d1 - d12 * d2) / det;
+    let v = (d11 * d2 - d12 * d1) / det;
+    (u, v)
 }
 
 fn world_edge(

@@ -243,6 +243,8 @@ impl Material {
             f0_metal,
             base: self.base_color.map(|c| c.max(0.0)),
             fms_metal: f0_metal.map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
+            e_avg,
+            roughness_nodes: None,
             fms_dielectric: ggx::multiscatter_fms(e_avg, dielectric_fss(ior)),
             ior,
             e_row: SmoothRow::new(e_row),
@@ -272,12 +274,148 @@ pub struct Prepared {
     /// the metal and for the dielectric (they do not depend on the view).
     fms_metal: [f64; 3],
     fms_dielectric: f64,
+    /// The average albedo E_avg at this α, which `fms_metal` depends on.
+    e_avg: f64,
+    /// This material at the tables' roughness nodes, for a roughness
+    /// texture ([`Prepared::with_roughness_nodes`]).
+    roughness_nodes: Option<std::sync::Arc<RoughnessNodes>>,
     /// E(μ) for this α, through its nodes at μ = k/31 (the bilinear
     /// table's values there).
     e_row: SmoothRow<{ ggx::TABLE_SIZE }>,
     /// s(μ) at μ = k/15 for this α and IOR (exact trilinear-table
     /// values), read linearly.
     s_row: [f64; S_SIZE],
+}
+
+/// A material prepared at every node of the tables' roughness axes, so
+/// that it can be prepared at any roughness (a roughness texture's value)
+/// by interpolating between two nodes. The albedo and Fresnel-factor
+/// tables are read linearly in ρ = √α between their nodes (ρ = k/31 and
+/// k/15; [`ggx::albedo_lookup`], [`fresnel_factor`]) and the spline
+/// through a row is linear in the row, so [`RoughnessNodes::prepare`] is
+/// [`Material::prepare`] at that roughness, to round-off, at a few dozen
+/// operations instead of 48 table reads and a spline.
+#[derive(Clone, Debug)]
+pub struct RoughnessNodes {
+    /// E(μ) rows at ρ = k/31.
+    e_rows: Vec<SmoothRow<{ ggx::TABLE_SIZE }>>,
+    /// s(μ) rows at ρ = k/15.
+    s_rows: Vec<[f64; S_SIZE]>,
+}
+
+/// Node index and fraction of ρ on an axis of `n` + 1 nodes k/n, as the
+/// tables' lookups split it.
+fn roughness_node(rho: f64, n: usize) -> (usize, f64) {
+    let n = n as f64;
+    let x = rho.clamp(0.0, 1.0) * n;
+    let i = x.floor().min(n - 1.0);
+    (i as usize, x - i)
+}
+
+impl RoughnessNodes {
+    /// `material` prepared at the roughness nodes (its other parameters
+    /// kept); for the Principled BSDF only (cos^k has no tables).
+    pub fn new(material: &Material, model: Model) -> Option<RoughnessNodes> {
+        if model != Model::Principled {
+            return None;
+        }
+        let at = |rho: f64| {
+            Material {
+                roughness: rho,
+                ..*material
+            }
+            .prepare(model)
+        };
+        let ne = ggx::TABLE_SIZE - 1;
+        let ns = S_SIZE - 1;
+        Some(RoughnessNodes {
+            e_rows: (0..=ne).map(|k| at(k as f64 / ne as f64).e_row).collect(),
+            s_rows: (0..=ns).map(|k| at(k as f64 / ns as f64).s_row).collect(),
+        })
+    }
+
+    /// `material` (of this one's IOR and surface, prepared as `base`) at
+    /// its own roughness, base colour and metallic weight.
+    pub fn prepare(&self, base: &Prepared, material: &Material) -> Prepared {
+        let alpha = material.alpha();
+        let rho = alpha.sqrt();
+        let (k, f) = roughness_node(rho, ggx::TABLE_SIZE - 1);
+        let (j, g) = roughness_node(rho, S_SIZE - 1);
+        let (e0, e1) = (&self.e_rows[k], &self.e_rows[k + 1]);
+        let e_row = SmoothRow {
+            values: std::array::from_fn(|i| e0.values[i] * (1.0 - f) + e1.values[i] * f),
+            curvature: std::array::from_fn(|i| e0.curvature[i] * (1.0 - f) + e1.curvature[i] * f),
+        };
+        let (s0, s1) = (&self.s_rows[j], &self.s_rows[j + 1]);
+        let s_row = std::array::from_fn(|i| s0[i] * (1.0 - g) + s1[i] * g);
+        let e_avg = ggx::average_albedo_lookup(alpha);
+        let coloured = base.with_colour(material.base_color, material.metallic);
+        Prepared {
+            alpha,
+            e_row,
+            s_row,
+            e_avg,
+            fms_metal: coloured
+                .f0_metal
+                .map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
+            fms_dielectric: ggx::multiscatter_fms(e_avg, dielectric_fss(base.ior)),
+            ..coloured
+        }
+    }
+}
+
+impl Prepared {
+    /// This material with another base colour and metallic weight (a
+    /// textured material at one point): everything that depends on them,
+    /// as [`Material::prepare`] sets it, and the rest kept (it depends on
+    /// the roughness and IOR alone).
+    pub fn with_colour(&self, base_color: [f64; 3], metallic: f64) -> Prepared {
+        let f0_metal = base_color.map(|c| c.clamp(0.0, 1.0));
+        let e_avg = self.e_avg;
+        Prepared {
+            model: self.model,
+            alpha: self.alpha,
+            metallic: if self.dielectric > 0.0 {
+                metallic.clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
+            ior: self.ior,
+            dielectric: self.dielectric,
+            f0_metal,
+            base: base_color.map(|c| c.max(0.0)),
+            fms_metal: f0_metal.map(|c| ggx::multiscatter_fms(e_avg, c + (1.0 - c) / 21.0)),
+            fms_dielectric: self.fms_dielectric,
+            e_avg,
+            // Not shared per shading point: a point's material is its own.
+            roughness_nodes: None,
+            e_row: self.e_row.clone(),
+            s_row: self.s_row,
+        }
+    }
+
+    /// This material (prepared from `material`) with its roughness nodes,
+    /// for a roughness texture: see [`Prepared::at`].
+    pub fn with_roughness_nodes(mut self, material: &Material) -> Prepared {
+        self.roughness_nodes = RoughnessNodes::new(material, self.model).map(std::sync::Arc::new);
+        self
+    }
+
+    /// This material as a texture makes it at one point (`here`: the same
+    /// material with the texture's base colour, metallic weight and
+    /// roughness; `factors` the material itself): the base colour and
+    /// metallic weight set anew, and, where the roughness differs, the
+    /// tables' rows from the roughness nodes (or, without them, prepared
+    /// afresh).
+    pub fn at(&self, factors: &Material, here: &Material) -> Prepared {
+        if here.roughness == factors.roughness || self.model != Model::Principled {
+            return self.with_colour(here.base_color, here.metallic);
+        }
+        match &self.roughness_nodes {
+            Some(nodes) => nodes.prepare(self, here),
+            None => here.prepare(self.model),
+        }
+    }
 }
 
 /// Linear interpolation in a row over [0, 1] with nodes k/(n − 1), as
@@ -586,6 +724,62 @@ impl ViewSetup {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A material prepared at a texture's roughness through the roughness
+    /// nodes is the material prepared there, to round-off: every BSDF
+    /// value of a sweep over roughness (nodes, between them, the ends),
+    /// colour, metallic weight, IOR and angles within 1e-12 relative.
+    #[test]
+    fn roughness_nodes_prepare_as_prepare_does() {
+        let factors = Material {
+            base_color: [0.9, 0.5, 0.2],
+            metallic: 0.3,
+            roughness: 0.5,
+            ior: 1.7,
+            ..Material::default()
+        };
+        let base = factors
+            .prepare(Model::Principled)
+            .with_roughness_nodes(&factors);
+        let mut worst = 0.0f64;
+        for r in [
+            0.0,
+            0.02,
+            1.0 / 31.0,
+            0.1,
+            0.2,
+            1.0 / 3.0,
+            0.45,
+            0.61,
+            0.8,
+            0.97,
+            1.0,
+        ] {
+            for (colour, metallic) in [
+                ([0.9, 0.5, 0.2], 0.3),
+                ([0.2, 0.7, 0.9], 1.0),
+                ([0.5; 3], 0.0),
+            ] {
+                let here = Material {
+                    base_color: colour,
+                    metallic,
+                    roughness: r,
+                    ..factors
+                };
+                let (fast, exact) = (base.at(&factors, &here), here.prepare(Model::Principled));
+                for mu in [0.05, 0.3, 0.7, 1.0] {
+                    for (nl, nh, hl) in [(0.6, 0.9, 0.8), (0.2, 0.99, 0.4), (1.0, 0.8, 0.9)] {
+                        let a = fast.setup(mu).eval_cos(nl, mu, nh, hl);
+                        let b = exact.setup(mu).eval_cos(nl, mu, nh, hl);
+                        for c in 0..3 {
+                            worst = worst.max((a[c] - b[c]).abs() / b[c].abs().max(1e-300));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-12, "worst relative difference {worst:e}");
+    }
     use crate::shade::ggx::spherical_direction as dir;
     use glam::DVec3;
 
