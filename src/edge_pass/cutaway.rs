@@ -370,6 +370,7 @@ mod tests {
             concave: false,
             faces: [0, 1],
             material: 0,
+            textured_material: None,
             shading: [[DVec3::Y, DVec3::Z]; 2],
         };
         // Top face y = 0 (z < 0), strip z in (−0.1, 0]; front face z = 0.

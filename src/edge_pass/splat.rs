@@ -76,6 +76,10 @@ const CELLS: usize = 2;
 /// moves by at most as much.
 const LIGHT_PX: f64 = 8.0;
 const LOBE_STEP: f64 = 0.05;
+/// Light nodes per texel that an edge of a textured material runs across,
+/// so that the steps' linear interpolation between nodes follows the
+/// texture (bilinear between texel centres) along the fillet.
+const TEXEL_NODES: f64 = 4.0;
 /// Longest step along a line, in pixels.
 const STEP_PX: f64 = 0.5;
 /// Edges meeting at a vertex within this angle of a straight line continue
@@ -847,6 +851,15 @@ fn draw_edge<'a>(
         }
     };
     let material = &prepared[e.material as usize];
+    // A textured material: the fillet's material is read along the edge
+    // at each light node (`Scene::edge_material_at`), and the nodes lie
+    // close enough to follow its texels (TEXEL_NODES a texel).
+    let textured = e
+        .textured_material
+        .map(|m| (m, &prepared[m as usize], &scene.materials[m as usize]));
+    let texture_gaps = textured.map_or(0, |(m, _, _)| {
+        (TEXEL_NODES * scene.texels_along(e, m)).ceil() as usize
+    });
     let dt = (tb - ta) / steps as f64;
     // The mitred ends ([`mitres_at`]), where the line was not clipped at
     // the near plane: the line of points offset by `off` from the sharp
@@ -940,6 +953,25 @@ fn draw_edge<'a>(
      -> u64 {
         out.fill(SliceLight::default());
         lit.clear();
+        // A textured fillet's material at t, per half of its sweep: face
+        // A's texture where the half's middle point projects onto face A,
+        // face B's on B (as the Bevel modifier interpolates each strip's
+        // UVs in the face it comes from).
+        let here = textured.map(|(m, factors_prepared, factors)| {
+            [0, 1].map(|side| {
+                let x = point(phi0 + (0.25 + 0.5 * side as f64) * (phi1 - phi0), t);
+                scene
+                    .side_material_at(e, m, side, x)
+                    .map(|here| factors_prepared.at(factors, &here))
+            })
+        });
+        let half_material = |side: usize| {
+            here.as_ref()
+                .and_then(|h| h[side].as_ref())
+                .unwrap_or(material)
+        };
+        // The slices of each half (the middle slice with the first).
+        let middle = slices.div_ceil(2);
         let mut reached = 0u64;
         for (i, light) in scene.lights.iter().enumerate() {
             let ranges = light_reach(light, t, true);
@@ -1010,10 +1042,22 @@ fn draw_edge<'a>(
             // slice at a time, at the slice's centre. The Principled
             // integrand takes them at every quadrature node.
             let whole = (!closed_form && need.iter().any(|&n| n)).then_some((0, slices));
+            // A textured fillet: each half with its own material.
+            let (whole, halves) = match whole {
+                Some(_) if here.is_some() && slices > 1 => {
+                    (None, [Some((0, middle)), Some((middle, slices))])
+                }
+                w => (w, [None, None]),
+            };
             let each = (0..slices)
                 .filter(|&s| closed_form && need[s])
                 .map(|s| (s, s + 1));
-            for (g, g_end) in whole.into_iter().chain(each) {
+            for (g, g_end) in whole
+                .into_iter()
+                .chain(halves.into_iter().flatten())
+                .chain(each)
+            {
+                let material = half_material(usize::from(g >= middle));
                 let (c, c_end) = (g * CELLS, g_end * CELLS);
                 let xg = point(
                     to_geometric(0.5 * (shade_bounds[c] + shade_bounds[c_end])),
@@ -1169,6 +1213,7 @@ fn draw_edge<'a>(
         let turn = turn + sweep_turn;
         let gaps = ((turn / (LOBE_STEP * lobe_width)).ceil() as usize)
             .max((screen_len / LIGHT_PX).ceil() as usize)
+            .max(texture_gaps)
             .clamp(1, steps - 1);
         gaps + 1
     };

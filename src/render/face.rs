@@ -685,12 +685,15 @@ fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded
     let material = &scene.materials[m];
     let nv = n.dot(view);
     let textured;
-    let here = match scene.material_at(m, tri, u, v) {
-        None => &prepared[m],
-        Some(at) => {
-            textured = prepared[m].at(material, &at);
-            &textured
-        }
+    let here = match scene.material_textures.get(m) {
+        Some(t) if t.any() => match scene.material_at(m, tri, u, v) {
+            Some(at) => {
+                textured = prepared[m].at(material, &at);
+                &textured
+            }
+            None => &prepared[m],
+        },
+        _ => &prepared[m],
     };
     let setup = here.setup(nv);
     let mut rgb = material.emission;

@@ -336,6 +336,10 @@ pub struct WorldEdge {
     /// Global triangle ids of faces A and B.
     pub faces: [u32; 2],
     pub material: u32,
+    /// The file's material, when it has textures: `material` is then its
+    /// mean over the edge's midpoint, and the edge pass reads the
+    /// textures along the edge ([`Scene::edge_material_at`]).
+    pub textured_material: Option<u32>,
     /// Shading normals of faces A and B at P0 and at P1 (`[[nA, nB] at
     /// P0, [nA, nB] at P1]`): the file's vertex normals where it has them,
     /// else the flat face normals. Beside a smooth-shaded face (a turned
@@ -378,11 +382,12 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// The fillets of textured materials take the material where their
-    /// edge's midpoint lies: the mean of faces A and B there (base colour,
-    /// metallic and roughness each), as a material of its own per distinct
-    /// value, added after the file's. Along an edge the texture is not
-    /// followed.
+    /// The fillets of textured materials: each edge's `material` becomes
+    /// the textured one at its midpoint ([`Scene::edge_material_at`]), a
+    /// material of its own per distinct value, added after the file's (for
+    /// what takes one material per edge: its corner patches and its lobe's
+    /// width), and `textured_material` the file's, which the edge pass
+    /// reads along the edge.
     fn give_edges_their_textures(&mut self) {
         if !self.material_textures.iter().any(MaterialTextures::any) {
             return;
@@ -390,25 +395,11 @@ impl Scene {
         let mut edges = std::mem::take(&mut self.edges);
         let mut added: Vec<Material> = Vec::new();
         let mut made: std::collections::HashMap<[u64; 6], u32> = Default::default();
-        'edges: for e in &mut edges {
-            let m = e.material as usize;
-            let mid = 0.5 * (e.p0 + e.p1);
-            let mut sides = [Material::default(); 2];
-            for (side, &tri) in sides.iter_mut().zip(&e.faces) {
-                let [a, b, c] =
-                    self.triangles[tri as usize].map(|i| self.positions[i as usize].as_dvec3());
-                let (u, v) = barycentric(a, b, c, mid);
-                let Some(here) = self.material_at(m, tri, u, v) else {
-                    continue 'edges;
-                };
-                *side = here;
-            }
-            let mut material = sides[0];
-            for k in 0..3 {
-                material.base_color[k] = 0.5 * (sides[0].base_color[k] + sides[1].base_color[k]);
-            }
-            material.metallic = 0.5 * (sides[0].metallic + sides[1].metallic);
-            material.roughness = 0.5 * (sides[0].roughness + sides[1].roughness);
+        for e in &mut edges {
+            let m = e.material;
+            let Some(material) = self.edge_material_at(e, m, 0.5) else {
+                continue;
+            };
             let key = [
                 m as u64,
                 material.base_color[0].to_bits(),
@@ -418,6 +409,7 @@ impl Scene {
                 material.roughness.to_bits(),
             ];
             let first = self.materials.len();
+            e.textured_material = Some(m);
             e.material = *made.entry(key).or_insert_with(|| {
                 added.push(material);
                 (first + added.len() - 1) as u32
@@ -427,10 +419,86 @@ impl Scene {
         self.edges = edges;
     }
 
+    /// Textured material `m` where the fillet of edge `e` lies at
+    /// parameter `t` (P0 + t (P1 − P0)): the mean of its two faces at that
+    /// point of the sharp edge (base colour, metallic and roughness each);
+    /// `None` when `m` has no texture.
+    pub fn edge_material_at(&self, e: &WorldEdge, m: u32, t: f64) -> Option<Material> {
+        let p = e.p0 + (e.p1 - e.p0) * t;
+        let mut sides = [Material::default(); 2];
+        for (side, &tri) in sides.iter_mut().zip(&e.faces) {
+            let [a, b, c] =
+                self.triangles[tri as usize].map(|i| self.positions[i as usize].as_dvec3());
+            let (u, v) = barycentric(a, b, c, p);
+            *side = self.material_at(m as usize, tri, u, v)?;
+        }
+        let mut material = sides[0];
+        for k in 0..3 {
+            material.base_color[k] = 0.5 * (sides[0].base_color[k] + sides[1].base_color[k]);
+        }
+        material.metallic = 0.5 * (sides[0].metallic + sides[1].metallic);
+        material.roughness = 0.5 * (sides[0].roughness + sides[1].roughness);
+        Some(material)
+    }
+
+    /// Textured material `m` on face `side` (0 for A, 1 for B) of edge `e`
+    /// where point `x` projects onto that face's plane; `None` when `m` has
+    /// no texture.
+    pub fn side_material_at(
+        &self,
+        e: &WorldEdge,
+        m: u32,
+        side: usize,
+        x: DVec3,
+    ) -> Option<Material> {
+        let tri = e.faces[side];
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.positions[i as usize].as_dvec3());
+        let (u, v) = barycentric(a, b, c, x);
+        self.material_at(m as usize, tri, u, v)
+    }
+
+    /// How many texels of `m`'s textures edge `e` runs across (the larger
+    /// of its two faces' counts, in each texture the sum over u and v),
+    /// for the edge pass's nodes along it.
+    pub fn texels_along(&self, e: &WorldEdge, m: u32) -> f64 {
+        let Some(textures) = self.material_textures.get(m as usize) else {
+            return 0.0;
+        };
+        let mut most = 0.0f64;
+        for r in [textures.base_color, textures.metallic_roughness]
+            .into_iter()
+            .flatten()
+        {
+            let (Some(texture), Some(uvs)) = (
+                self.textures[r.texture].as_ref(),
+                self.texcoords.get(r.texcoord).filter(|t| !t.is_empty()),
+            ) else {
+                continue;
+            };
+            let (w, h) = texture.size();
+            for &tri in &e.faces {
+                let corners = self.triangles[tri as usize];
+                let [a, b, c] = corners.map(|i| self.positions[i as usize].as_dvec3());
+                let [ua, ub, uc] = corners.map(|i| uvs[i as usize]);
+                let uv = |p: DVec3| {
+                    let (u, v) = barycentric(a, b, c, p);
+                    let at = |k: usize| {
+                        (1.0 - u - v) * ua[k] as f64 + u * ub[k] as f64 + v * uc[k] as f64
+                    };
+                    [at(0), at(1)]
+                };
+                let (s, f) = (uv(e.p0), uv(e.p1));
+                most = most.max((f[0] - s[0]).abs() * w as f64 + (f[1] - s[1]).abs() * h as f64);
+            }
+        }
+        most
+    }
+
     /// Material `m` at barycentric (u, v) of triangle `tri` (weights
     /// 1 − u − v, u, v of its corners), its textures read there and
     /// multiplied with its factors as Blender's importer wires them; `None`
     /// when `m` has no texture.
+    #[inline]
     pub fn material_at(&self, m: usize, tri: u32, u: f64, v: f64) -> Option<Material> {
         let textures = self.material_textures.get(m)?;
         if !textures.any() {
@@ -989,6 +1057,7 @@ fn world_edge(
         concave: e.flags & crate::annotate::flags::CONCAVE != 0,
         faces,
         material,
+        textured_material: None,
         shading: [[u, nb], [u, nb]],
     })
 }

@@ -172,6 +172,11 @@ impl Texture {
         }
     }
 
+    /// Width and height in texels.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
     fn texel(&self, ix: i64, iy: i64) -> [f32; 4] {
         let x = texel_index(ix, self.width, self.extension[0]);
         let y = texel_index(iy, self.height, self.extension[1]);
