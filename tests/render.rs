@@ -617,6 +617,127 @@ fn material_extensions_become_what_blender_builds() {
     );
 }
 
+/// Textures as the scene reads them: the material at a point is its
+/// factors times the texture there, a fillet takes the mean of its two
+/// faces at its edge's midpoint, and bad texture data is reported (a
+/// texture that cannot be decoded, a missing TEXCOORD) or refused with its
+/// place (a TEXCOORD of the wrong length), never a panic.
+#[test]
+fn textures_are_read_where_blender_reads_them_and_bad_ones_are_reported() {
+    use edgeflux::render::scene::build;
+    let file = fixture("comparison/textured_plastic.glb");
+    let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    // The checker's two colours (sRGB 230, 120, 40 and 40, 150, 170)
+    // at texel centres: u, v at (k + ½)/8 of a repeat, 1.5 repeats a unit.
+    let srgb = |c: f64| edgeflux::render::texture::srgb_to_linear(c / 255.0);
+    let orange = [srgb(230.0), srgb(120.0), srgb(40.0)];
+    let teal = [srgb(40.0), srgb(150.0), srgb(170.0)];
+    let mut seen = [false; 2];
+    for (t, tri) in scene.triangles.iter().enumerate() {
+        let uv = |i: u32| scene.texcoords[0][i as usize];
+        let [a, b, c] = tri.map(uv);
+        // Barycentric (u, v) of the first texel centre inside the triangle.
+        for (k, l) in (0..12).flat_map(|k| (0..12).map(move |l| (k, l))) {
+            let p = [(k as f32 + 0.5) / 8.0, (l as f32 + 0.5) / 8.0];
+            let (e1, e2) = ([b[0] - a[0], b[1] - a[1]], [c[0] - a[0], c[1] - a[1]]);
+            let d = [p[0] - a[0], p[1] - a[1]];
+            let det = e1[0] * e2[1] - e1[1] * e2[0];
+            let (u, v) = (
+                (d[0] * e2[1] - d[1] * e2[0]) / det,
+                (e1[0] * d[1] - e1[1] * d[0]) / det,
+            );
+            if u < 0.01 || v < 0.01 || u + v > 0.99 {
+                continue;
+            }
+            let m = scene.material_at(0, t as u32, u as f64, v as f64).unwrap();
+            let want = if (k + l) % 2 == 0 { orange } else { teal };
+            for ch in 0..3 {
+                assert!(
+                    (m.base_color[ch] - want[ch]).abs() < 1e-5,
+                    "{:?} {want:?}",
+                    m.base_color
+                );
+            }
+            assert!(
+                (m.roughness - 102.0 / 255.0).abs() < 1e-6,
+                "green is roughness"
+            );
+            assert_eq!(m.metallic, 0.0, "blue times the metallic factor");
+            seen[(k + l) % 2] = true;
+        }
+    }
+    assert_eq!(seen, [true; 2]);
+    // Every fillet has a
+    // material of its own textured roughness and its faces' mean colour.
+    let frame_scene = {
+        let stored = edgeflux::stored::read_stored(&loaded.document)
+            .unwrap()
+            .unwrap();
+        build(&loaded, Some(&stored), &CameraChoice::First, 64, 48).unwrap()
+    };
+    assert_eq!(frame_scene.edges.len(), 12);
+    for e in &frame_scene.edges {
+        let m = &frame_scene.materials[e.material as usize];
+        assert!(e.material as usize > 2, "a material of its own");
+        assert_eq!(
+            e.textured_material,
+            Some(0),
+            "the edge pass reads the textures"
+        );
+        // Each unit edge runs across 1.5 repeats of 8 texels on either face.
+        let texels = frame_scene.texels_along(e, 0);
+        assert!((texels - 12.0).abs() < 1e-4, "{texels}");
+        assert!((m.roughness - 102.0 / 255.0).abs() < 1e-6);
+        for ch in 0..3 {
+            let (lo, hi) = (orange[ch].min(teal[ch]), orange[ch].max(teal[ch]));
+            assert!(m.base_color[ch] >= lo - 1e-9 && m.base_color[ch] <= hi + 1e-9);
+        }
+    }
+
+    let warned = |scene: &edgeflux::render::scene::Scene, what: &str| {
+        scene.warnings.iter().any(|w| w.contains(what))
+    };
+    // An image that is not a PNG: reported, and the factors render.
+    let mut broken = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    broken.document.json["images"][0]["bufferView"] = serde_json::json!(0);
+    let scene = build(&broken, None, &CameraChoice::First, 64, 48).unwrap();
+    assert!(
+        warned(&scene, "textures[0]: images[0] cannot be decoded"),
+        "{:?}",
+        scene.warnings
+    );
+    assert_eq!(
+        scene.material_at(0, 0, 0.2, 0.2).unwrap().base_color,
+        [1.0; 3]
+    );
+    // No TEXCOORD_0: reported, read at (0, 0).
+    let mut bare = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    bare.document.json["meshes"][0]["primitives"][0]["attributes"]
+        .as_object_mut()
+        .unwrap()
+        .remove("TEXCOORD_0");
+    let scene = build(&bare, None, &CameraChoice::First, 64, 48).unwrap();
+    assert!(
+        warned(&scene, "TEXCOORD_0: missing"),
+        "{:?}",
+        scene.warnings
+    );
+    // A TEXCOORD_0 that is not one per vertex: refused, with its place.
+    let mut short = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    short.document.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] =
+        serde_json::json!(2);
+    let err = build(&short, None, &CameraChoice::First, 64, 48)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("meshes[0].primitives[0].attributes.TEXCOORD_0"),
+        "{err}"
+    );
+}
+
 /// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
 /// against `truth` over the pixels `keep` holds (the RMSE over those where
 /// either is above 1e-3 of the truth's peak), and that pixel count.

@@ -214,6 +214,31 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
     angles.roughness = 0.3;
     angles.view_direction = view;
     angles.node_extras = radius(0.06);
+    // A plastic cube with textures: an 8×8 checker of orange and teal as
+    // its base colour, repeating 1.5 times across each face (texels of
+    // about 11 px at 320×240, blended bilinearly over a texel's width at
+    // each boundary, where the order of interpolation and sRGB decoding
+    // shows), and a metallic-roughness texture of roughness 0.4, metallic
+    // 0 (times factors 1 and 0). A dielectric's specular lobe does not
+    // depend on its base colour, so the edge layer holds the fillets to
+    // the textured roughness while the face layer checks the colour.
+    let mut textured = SceneSpec::new("textured_plastic", box_part(Vec3::ONE));
+    textured.base_color = [1.0; 4];
+    textured.metallic = 0.0;
+    textured.roughness = 1.0;
+    textured.view_direction = Vec3::new(1.0, 0.8, 1.3);
+    textured.node_extras = radius(0.03);
+    textured.textures = Some(scene::TextureSpec {
+        uvs: scene::box_projection_uvs(&textured.mesh, 1.5),
+        base_color: Some(scene::png_rgb(8, 8, |x, y| {
+            if (x + y) % 2 == 0 {
+                [230, 120, 40]
+            } else {
+                [40, 150, 170]
+            }
+        })),
+        metallic_roughness: Some(scene::png_rgb(2, 2, |_, _| [255, 102, 0])),
+    });
     vec![
         ("cube_four_lights", cube),
         ("box_subpixel", subpixel),
@@ -223,6 +248,7 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
         ("hex_prism", hex),
         ("spot_dielectric", shaft),
         ("angle_sweep", angles),
+        ("textured_plastic", textured),
     ]
 }
 

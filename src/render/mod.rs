@@ -24,6 +24,8 @@ pub mod texture;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use crate::edge_pass::splat::{render_edges, EdgeBuffers};
 use crate::error::{Error, Result};
 use crate::load::{load, Loaded, ReadOptions};
@@ -249,9 +251,11 @@ pub fn render(loaded: &Loaded, options: &RenderOptions) -> Result<Frame> {
     let (bvh, prepared) = rayon::join(
         || bvh::Bvh::build(&scene.positions, &scene.triangles),
         || -> Vec<_> {
+            // In parallel: a textured scene has a material per distinct
+            // fillet material (`Scene::give_edges_their_textures`).
             scene
                 .materials
-                .iter()
+                .par_iter()
                 .enumerate()
                 .map(|(i, m)| {
                     let prepared = m.prepare(options.model);
