@@ -953,25 +953,26 @@ fn draw_edge<'a>(
      -> u64 {
         out.fill(SliceLight::default());
         lit.clear();
-        // A textured fillet's material at t, per half of its sweep: face
-        // A's texture where the half's middle point projects onto face A,
-        // face B's on B (as the Bevel modifier interpolates each strip's
-        // UVs in the face it comes from).
-        let here = textured.map(|(m, factors_prepared, factors)| {
-            [0, 1].map(|side| {
-                let x = point(phi0 + (0.25 + 0.5 * side as f64) * (phi1 - phi0), t);
-                scene
-                    .side_material_at(e, m, side, x)
-                    .map(|here| factors_prepared.at(factors, &here))
-            })
+        // A textured fillet's material at t, per slice: on the slice's
+        // side of the sweep's middle, that face's texture where the
+        // slice's centre point projects onto it, as the Bevel modifier
+        // gives each profile vertex the UV of its projection onto the face
+        // of its side (measured on the bevelled cube of textured_plastic).
+        let here: Option<Vec<Prepared>> = textured.map(|(m, factors_prepared, factors)| {
+            (0..slices)
+                .map(|s| {
+                    let frac = (s as f64 + 0.5) / slices as f64;
+                    let x = point(phi0 + frac * (phi1 - phi0), t);
+                    scene
+                        .side_material_at(e, m, usize::from(frac > 0.5), x)
+                        .map_or_else(
+                            || material.clone(),
+                            |here| factors_prepared.at(factors, &here),
+                        )
+                })
+                .collect()
         });
-        let half_material = |side: usize| {
-            here.as_ref()
-                .and_then(|h| h[side].as_ref())
-                .unwrap_or(material)
-        };
-        // The slices of each half (the middle slice with the first).
-        let middle = slices.div_ceil(2);
+        let slice_material = |s: usize| here.as_ref().map_or(material, |h| &h[s]);
         let mut reached = 0u64;
         for (i, light) in scene.lights.iter().enumerate() {
             let ranges = light_reach(light, t, true);
@@ -1042,22 +1043,13 @@ fn draw_edge<'a>(
             // slice at a time, at the slice's centre. The Principled
             // integrand takes them at every quadrature node.
             let whole = (!closed_form && need.iter().any(|&n| n)).then_some((0, slices));
-            // A textured fillet: each half with its own material.
-            let (whole, halves) = match whole {
-                Some(_) if here.is_some() && slices > 1 => {
-                    (None, [Some((0, middle)), Some((middle, slices))])
-                }
-                w => (w, [None, None]),
-            };
+            // A textured fillet: each slice with its own material.
+            let whole = whole.filter(|_| here.is_none());
             let each = (0..slices)
-                .filter(|&s| closed_form && need[s])
+                .filter(|&s| (closed_form || here.is_some()) && need[s])
                 .map(|s| (s, s + 1));
-            for (g, g_end) in whole
-                .into_iter()
-                .chain(halves.into_iter().flatten())
-                .chain(each)
-            {
-                let material = half_material(usize::from(g >= middle));
+            for (g, g_end) in whole.into_iter().chain(each) {
+                let material = slice_material(g);
                 let (c, c_end) = (g * CELLS, g_end * CELLS);
                 let xg = point(
                     to_geometric(0.5 * (shade_bounds[c] + shade_bounds[c_end])),
