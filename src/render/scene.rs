@@ -485,7 +485,8 @@ impl Scene {
                     let at = |k: usize| {
                         (1.0 - u - v) * ua[k] as f64 + u * ub[k] as f64 + v * uc[k] as f64
                     };
-                    [at(0), at(1)]
+                    let uv = [at(0), at(1)];
+                    r.transform.map_or(uv, |t| t.apply(uv))
                 };
                 let (s, f) = (uv(e.p0), uv(e.p1));
                 most = most.max((f[0] - s[0]).abs() * w as f64 + (f[1] - s[1]).abs() * h as f64);
@@ -511,7 +512,8 @@ impl Scene {
             let uvs = self.texcoords.get(r.texcoord).filter(|t| !t.is_empty())?;
             let [a, b, c] = corners.map(|i| uvs[i as usize]);
             let at = |k: usize| (1.0 - u - v) * a[k] as f64 + u * b[k] as f64 + v * c[k] as f64;
-            Some(texture.sample([at(0), at(1)]))
+            let uv = [at(0), at(1)];
+            Some(texture.sample(r.transform.map_or(uv, |t| t.apply(uv))))
         };
         let mut material = self.materials[m];
         if let Some(c) = read(&textures.base_color) {
