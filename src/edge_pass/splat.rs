@@ -851,9 +851,9 @@ fn draw_edge<'a>(
         }
     };
     let material = &prepared[e.material as usize];
-    // A textured material: the fillet's material is read along the edge
-    // at each light node (`Scene::edge_material_at`), and the nodes lie
-    // close enough to follow its texels (TEXEL_NODES a texel).
+    // A textured material: the fillet's material is read at each light
+    // node, per slice (`Scene::side_material_at`, below), and the nodes
+    // lie close enough to follow its texels (TEXEL_NODES a texel).
     let textured = e
         .textured_material
         .map(|m| (m, &prepared[m as usize], &scene.materials[m as usize]));
