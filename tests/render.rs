@@ -160,6 +160,73 @@ fn layers_match_cycles_on_every_comparison_scene() {
     );
 }
 
+/// The textured comparison scene against its committed Cycles reference
+/// (`fixtures/comparison/references/textured_plastic`, rendered by
+/// `suite.py render textured_plastic` with the settings in its
+/// reference.json: 320×240, face 1024, edge 65536, full 4096 samples,
+/// seed 1), with the issue tolerances: face flux 1% and RMSE 3%, edge
+/// flux 3%, band flux 5% and per-pixel RMSE 10%, composite MAE 2%,
+/// corners masked and included. It is not in scenes.json, whose suite
+/// check would refuse it: its edge layer's recorded per-pixel noise is 7.5%
+/// (13.5% at 8192 samples, 8.3% at 32768: it stopped falling as 1/√N),
+/// over the suite's bound of 7%, and 92% of it lies in ten pixels of one
+/// bright highlight (its 3×3-blurred noise is 1.5%). So its edge RMSE
+/// check here has less margin over the reference's noise than the other
+/// scenes'.
+#[test]
+fn textured_plastic_matches_cycles() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = fixture("comparison/textured_plastic.glb");
+    let references = fixture("comparison/references/textured_plastic");
+    let recorded: Value =
+        serde_json::from_str(&std::fs::read_to_string(references.join("reference.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        recorded["spp"]["edge"], 65536,
+        "the reference this test was measured on"
+    );
+    let options = RenderOptions {
+        width: 320,
+        height: 240,
+        quiet: true,
+        ..Default::default()
+    };
+    let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    let frame = render(&loaded, &options).unwrap();
+    let out = dir.path().join("textured_plastic.exr");
+    write_frame(&frame, &out, &options).unwrap();
+    let mut failures = Vec::new();
+    for masks in [true, false] {
+        for layer in Layer::ALL {
+            if !masks && layer == Layer::Face {
+                continue;
+            }
+            let mut o = CompareOptions::new(layer);
+            o.reference_masks = masks;
+            let c = compare(&out, &references, &o).unwrap();
+            let note = if masks { "" } else { "  corners included" };
+            eprint!(
+                "{}",
+                metrics_row("textured_plastic", layer, &c.metrics, note)
+            );
+            for check in c.checks.iter().filter(|c| !c.ok) {
+                failures.push(format!(
+                    "{} {note}: {} = {:.5} > {}",
+                    layer.name(),
+                    check.name,
+                    check.value,
+                    check.tolerance
+                ));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "tolerances failed:\n{}",
+        failures.join("\n")
+    );
+}
+
 fn cube() -> PathBuf {
     fixture("comparison/cube_four_lights.glb")
 }
