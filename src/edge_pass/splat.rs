@@ -946,6 +946,9 @@ fn draw_edge<'a>(
     };
     // Returns which lights reach the section (as `reached_by`), and
     // appends each light's lit part to `ranges_out` if given.
+    // A textured fillet's material per slice at the node being lit (kept
+    // from node to node, not allocated for each).
+    let mut slice_materials: Vec<Prepared> = Vec::new();
     let mut lighting_at = |t: f64,
                            need: &[bool],
                            out: &mut [SliceLight],
@@ -958,21 +961,21 @@ fn draw_edge<'a>(
         // slice's centre point projects onto it, as the Bevel modifier
         // gives each profile vertex the UV of its projection onto the face
         // of its side (measured on the bevelled cube of textured_plastic).
-        let here: Option<Vec<Prepared>> = textured.map(|(m, factors_prepared, factors)| {
-            (0..slices)
-                .map(|s| {
-                    let frac = (s as f64 + 0.5) / slices as f64;
-                    let x = point(phi0 + frac * (phi1 - phi0), t);
-                    scene
-                        .side_material_at(e, m, usize::from(frac > 0.5), x)
-                        .map_or_else(
-                            || material.clone(),
-                            |here| factors_prepared.at(factors, &here),
-                        )
-                })
-                .collect()
-        });
-        let slice_material = |s: usize| here.as_ref().map_or(material, |h| &h[s]);
+        slice_materials.clear();
+        if let Some((m, factors_prepared, factors)) = textured {
+            slice_materials.extend((0..slices).map(|s| {
+                let frac = (s as f64 + 0.5) / slices as f64;
+                let x = point(phi0 + frac * (phi1 - phi0), t);
+                scene
+                    .side_material_at(e, m, usize::from(frac > 0.5), x)
+                    .map_or_else(
+                        || material.clone(),
+                        |here| factors_prepared.at(factors, &here),
+                    )
+            }));
+        }
+        let here = (!slice_materials.is_empty()).then_some(&*slice_materials);
+        let slice_material = |s: usize| here.map_or(material, |h| &h[s]);
         let mut reached = 0u64;
         for (i, light) in scene.lights.iter().enumerate() {
             let ranges = light_reach(light, t, true);

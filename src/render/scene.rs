@@ -477,16 +477,11 @@ impl Scene {
             };
             let (w, h) = texture.size();
             for &tri in &e.faces {
-                let corners = self.triangles[tri as usize];
-                let [a, b, c] = corners.map(|i| self.positions[i as usize].as_dvec3());
-                let [ua, ub, uc] = corners.map(|i| uvs[i as usize]);
+                let [a, b, c] =
+                    self.triangles[tri as usize].map(|i| self.positions[i as usize].as_dvec3());
                 let uv = |p: DVec3| {
                     let (u, v) = barycentric(a, b, c, p);
-                    let at = |k: usize| {
-                        (1.0 - u - v) * ua[k] as f64 + u * ub[k] as f64 + v * uc[k] as f64
-                    };
-                    let uv = [at(0), at(1)];
-                    r.transform.map_or(uv, |t| t.apply(uv))
+                    texcoord_at(&r, uvs, self.triangles[tri as usize], u, v)
                 };
                 let (s, f) = (uv(e.p0), uv(e.p1));
                 most = most.max((f[0] - s[0]).abs() * w as f64 + (f[1] - s[1]).abs() * h as f64);
@@ -510,10 +505,7 @@ impl Scene {
             let r = (*r)?;
             let texture = self.textures[r.texture].as_ref()?;
             let uvs = self.texcoords.get(r.texcoord).filter(|t| !t.is_empty())?;
-            let [a, b, c] = corners.map(|i| uvs[i as usize]);
-            let at = |k: usize| (1.0 - u - v) * a[k] as f64 + u * b[k] as f64 + v * c[k] as f64;
-            let uv = [at(0), at(1)];
-            Some(texture.sample(r.transform.map_or(uv, |t| t.apply(uv))))
+            Some(texture.sample(texcoord_at(&r, uvs, corners, u, v)))
         };
         let mut material = self.materials[m];
         if let Some(c) = read(&textures.base_color) {
@@ -1015,6 +1007,16 @@ fn read_texcoords(
         *slot = [uv[0], uv[1]];
     }
     Ok(())
+}
+
+/// Texture `r`'s coordinates at barycentric (u, v) of the triangle with
+/// vertices `corners` (weights 1 − u − v, u, v), from the per-vertex
+/// `uvs` of its set, its KHR_texture_transform applied.
+fn texcoord_at(r: &TextureRef, uvs: &[[f32; 2]], corners: [u32; 3], u: f64, v: f64) -> [f64; 2] {
+    let [a, b, c] = corners.map(|i| uvs[i as usize]);
+    let at = |k: usize| (1.0 - u - v) * a[k] as f64 + u * b[k] as f64 + v * c[k] as f64;
+    let uv = [at(0), at(1)];
+    r.transform.map_or(uv, |t| t.apply(uv))
 }
 
 /// Barycentric weights (u, v) of `p` for corners b and c of triangle abc
