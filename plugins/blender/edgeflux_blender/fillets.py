@@ -409,12 +409,23 @@ def bake_exact_fillets(obj, edges, shading, material_index):
     sign = np.where(concave, 1.0, -1.0)
     offset = (sign * r / np.cos(half))[:, None] * bis  # sharp edge → fillet axis
     a0, a1 = p0 + offset, p1 + offset
-    centres = 0.5 * (a0 + a1)
-    tree = kdtree.KDTree(len(edges))
-    for k, c in enumerate(centres):
-        tree.insert(Vector(c), k)
+    # Points along every fillet axis, at most `spacing` apart, in one tree:
+    # a fillet face's centre lies within r / cos(half) of its own axis (a
+    # strip's chord is inside the arc; a corner patch is beyond the axis's
+    # end by at most that), so within that plus half a spacing of one of
+    # its axis's points. Searching about the edges' centres instead needs a
+    # radius of the longest edge's half length, and on an irregular mesh
+    # every face then meets every edge.
+    centres32 = (0.5 * (a0 + a1)).astype(np.float32)
+    reach = r / np.cos(half)
+    spacing = np.maximum(reach, length / 64.0)
+    steps = np.ceil(length / np.maximum(spacing, 1e-30)).astype(np.int64)
+    tree = kdtree.KDTree(int(np.sum(steps + 1)))
+    for k in range(len(edges)):
+        for t in np.linspace(0.0, 1.0, int(steps[k]) + 1):
+            tree.insert(Vector(a0[k] + t * (a1[k] - a0[k])), k)
     tree.balance()
-    search = float(np.max(0.5 * length + r / np.cos(half))) * 1.001 if len(edges) else 0.0
+    search = float(np.max(reach + 0.5 * length / np.maximum(steps, 1))) * 1.001 if len(edges) else 0.0
 
     def along_and_distance(k, points, span=(0.0, 1.0)):
         t = (points - a0[k]) @ d[k] / max(length[k], 1e-30)
@@ -446,7 +457,11 @@ def bake_exact_fillets(obj, edges, shading, material_index):
         # The fillet this face belongs to: its axis is at distance r from
         # the face's corners.
         best, best_err = None, np.inf
-        for _, k, _ in tree.find_range(Vector(centre), search):
+        # Candidates by distance from the face's centre to their edge's
+        # centre, the order a search about the centres gave: where two
+        # fit equally well (a patch at a cube's corner) the nearer wins.
+        near = {k for _, k, _ in tree.find_range(Vector(centre), search)}
+        for k in sorted(near, key=lambda k: (float(np.sum((centres32[k] - centre.astype(np.float32)) ** 2)), k)):
             t, radial = along_and_distance(k, pts)
             err = np.max(np.abs(np.linalg.norm(radial, axis=1) - r[k])) / r[k]
             tc = float(np.mean(t))

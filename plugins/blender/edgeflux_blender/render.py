@@ -193,14 +193,58 @@ def specular_only(mat):
     copy = mat.copy()
     copy.name = f"{mat.name} (specular only)"
     node = principled(copy)
-    if node is not None:
-        metallic = node.inputs["Metallic"].default_value
-        if metallic < 1.0:
-            base = node.inputs["Base Color"]
-            for link in list(base.links):
-                copy.node_tree.links.remove(link)
-            base.default_value = (0.0, 0.0, 0.0, 1.0)
+    if node is None:
+        return copy
+    metallic = node.inputs["Metallic"]
+    if metallic.is_linked or 0.0 < metallic.default_value < 1.0:
+        _split_metallic(copy.node_tree, node)
+    elif metallic.default_value < 1.0:
+        _black_base(copy.node_tree, node)
     return copy
+
+
+def _black_base(tree, node):
+    base = node.inputs["Base Color"]
+    for link in list(base.links):
+        tree.links.remove(link)
+    base.default_value = (0.0, 0.0, 0.0, 1.0)
+
+
+def _split_metallic(tree, node):
+    """A metallic weight m that is textured or between 0 and 1: Cycles'
+    Principled BSDF is m times the metal lobe (its F0 the base colour) plus
+    1 − m times the dielectric layer (the F0 = 0.04 lobe over the diffuse),
+    so the specular part alone is a Mix Shader by m of the metal node and a
+    dielectric copy with a black base colour. Blackening the one node's base
+    colour would blacken the metal's F0 too."""
+    dielectric = tree.nodes.new("ShaderNodeBsdfPrincipled")
+    for prop in ("distribution", "subsurface_method"):
+        setattr(dielectric, prop, getattr(node, prop))
+    for i, socket in enumerate(node.inputs):
+        target = dielectric.inputs[i]
+        if socket.is_linked:
+            tree.links.new(socket.links[0].from_socket, target)
+        elif hasattr(socket, "default_value"):
+            target.default_value = socket.default_value
+    metallic = node.inputs["Metallic"]
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    if metallic.is_linked:
+        tree.links.new(metallic.links[0].from_socket, mix.inputs["Fac"])
+        tree.links.remove(metallic.links[0])
+    else:
+        mix.inputs["Fac"].default_value = metallic.default_value
+    metallic.default_value = 1.0
+    dielectric.inputs["Metallic"].default_value = 0.0
+    for link in list(dielectric.inputs["Metallic"].links):
+        tree.links.remove(link)
+    _black_base(tree, dielectric)
+    outgoing = [link.to_socket for link in node.outputs["BSDF"].links]
+    for link in list(node.outputs["BSDF"].links):
+        tree.links.remove(link)
+    tree.links.new(dielectric.outputs["BSDF"], mix.inputs[1])
+    tree.links.new(node.outputs["BSDF"], mix.inputs[2])
+    for to_socket in outgoing:
+        tree.links.new(mix.outputs["Shader"], to_socket)
 
 
 def add_fillet_slot(obj):
