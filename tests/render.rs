@@ -805,6 +805,89 @@ fn textures_are_read_where_blender_reads_them_and_bad_ones_are_reported() {
     );
 }
 
+/// Vertex colours (COLOR_0) multiply the base colour as Blender's importer
+/// wires them, stored as Blender stores them (sRGB bytes) and interpolated
+/// as Cycles interpolates them (decoded corner colours, linearly); a file
+/// material on a coloured primitive gets a variant of its own, as the
+/// importer's; a colour accessor of the wrong shape is refused with its
+/// place.
+#[test]
+fn vertex_colours_are_read_as_blender_stores_them() {
+    use edgeflux::render::scene::build;
+    use edgeflux::render::texture::{srgb_to_linear, vertex_colour_as_stored};
+    // Measured in bpy 4.5 on an imported COLOR_0: linear 0.5, 0.2, 0.001,
+    // 0.0031, 0.9, 1.2 are stored as the bytes 188, 124, 3, 10, 243, 255.
+    for (linear, byte) in [
+        (0.5, 188.0),
+        (0.2, 124.0),
+        (0.001, 3.0),
+        (0.0031, 10.0),
+        (0.9, 243.0),
+        (1.2, 255.0),
+        (-0.1, 0.0),
+    ] {
+        let want = srgb_to_linear(byte / 255.0);
+        assert!(
+            (vertex_colour_as_stored(linear) - want).abs() < 1e-12,
+            "{linear}"
+        );
+    }
+    let file = fixture("comparison/coloured_metal.glb");
+    let loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    assert_eq!(scene.colours.len(), scene.positions.len());
+    let m = scene.tri_material[0] as usize;
+    assert!(
+        m > 0,
+        "the file's material on a coloured primitive: a variant"
+    );
+    assert!(scene.material_textures[m].vertex_colours);
+    assert!(!scene.material_textures[0].vertex_colours);
+    for (t, tri) in scene.triangles.iter().enumerate() {
+        let (u, v) = (0.3, 0.2);
+        let at = scene.material_at(m, t as u32, u, v).unwrap();
+        // The generator's colour at each corner, as stored, interpolated.
+        let colour = |i: u32| {
+            let p = scene.positions[i as usize];
+            [0.2 + 0.7 * p.x, 0.9 - 0.7 * p.y, 0.2 + 0.35 * (p.z + p.y)]
+                .map(|c| vertex_colour_as_stored(c as f64))
+        };
+        let [a, b, c] = tri.map(colour);
+        for ch in 0..3 {
+            let want = (1.0 - u - v) * a[ch] + u * b[ch] + v * c[ch];
+            assert!(
+                (at.base_color[ch] - want).abs() < 1e-6,
+                "triangle {t} channel {ch}: {} against {want}",
+                at.base_color[ch]
+            );
+        }
+    }
+    // No material: the importer's default Principled BSDF of the colours.
+    let mut bare = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    bare.meshes[0].primitives[0].material = None;
+    let scene = build(&bare, None, &CameraChoice::First, 64, 48).unwrap();
+    let m = scene.tri_material[0] as usize;
+    let at = scene.material_at(m, 0, 0.0, 0.0).unwrap();
+    let corner = scene.colours[scene.triangles[0][0] as usize];
+    assert_eq!(at.base_color, corner.map(|c| c as f64));
+    assert_eq!((at.metallic, at.roughness), (0.0, 0.5));
+    // A colour accessor that is not RGB(A) (the indices, the UVs): refused.
+    for accessor in [2, 3] {
+        let mut wrong = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+        let attributes = &mut wrong.document.json["meshes"][0]["primitives"][0]["attributes"];
+        attributes["COLOR_0"] = serde_json::json!(accessor);
+        let err = build(&wrong, None, &CameraChoice::First, 64, 48)
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            err.contains("meshes[0].primitives[0].attributes.COLOR_0"),
+            "{err}"
+        );
+    }
+}
+
 /// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
 /// against `truth` over the pixels `keep` holds (the RMSE over those where
 /// either is above 1e-3 of the truth's peak), and that pixel count.

@@ -308,6 +308,33 @@ pub fn read_floats(
     Ok(decoded)
 }
 
+/// Decode a colour attribute (COLOR_n): RGB or RGBA, of floats or of
+/// normalized unsigned bytes or shorts. Returns the RGB of each element
+/// (alpha is dropped: edgeflux renders materials opaque). Refuses another
+/// width or a NaN or infinite value, naming the element.
+pub fn read_colours(doc: &Document, index: usize, json_path: &str) -> Result<Vec<[f32; 3]>> {
+    let decoded = decode(doc, index, json_path, read_component)?;
+    let here = format!("{json_path} (accessors[{index}])");
+    let width = decoded.width;
+    if width != 3 && width != 4 {
+        return Err(doc.invalid(
+            &here,
+            format!("expected 3 or 4 components per colour (VEC3 or VEC4), found {width}"),
+        ));
+    }
+    if let Some(bad) = decoded.values.iter().position(|v| !v.is_finite()) {
+        return Err(doc.invalid(
+            &here,
+            format!("element {} has a NaN or infinite component", bad / width),
+        ));
+    }
+    Ok(decoded
+        .values
+        .chunks_exact(width)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect())
+}
+
 /// Decode an unsigned-integer accessor of `width` components (any unsigned
 /// component type).
 pub fn read_uints(

@@ -239,6 +239,33 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
         })),
         metallic_roughness: Some(scene::png_rgb(2, 2, |_, _| [255, 102, 0])),
     });
+    // The cube again, its base colour its vertex colours (each channel
+    // running from 0.2 to 0.9 across the cube, a different way each), and
+    // a metallic-roughness checker of metal and dielectric texels
+    // (roughness 0.35). The metal's base colour is its F0, so the edge
+    // layer holds the fillets to the vertex colours and the textured
+    // metallic, which the face layer checks too.
+    let mut coloured = SceneSpec::new("coloured_metal", box_part(Vec3::ONE));
+    coloured.base_color = [1.0; 4];
+    coloured.metallic = 1.0;
+    coloured.roughness = 1.0;
+    coloured.view_direction = Vec3::new(1.0, 0.8, 1.3);
+    coloured.node_extras = radius(0.03);
+    coloured.colours = Some(
+        coloured
+            .mesh
+            .positions
+            .iter()
+            .map(|p| [0.2 + 0.7 * p.x, 0.9 - 0.7 * p.y, 0.2 + 0.35 * (p.z + p.y)])
+            .collect(),
+    );
+    coloured.textures = Some(scene::TextureSpec {
+        uvs: scene::box_projection_uvs(&coloured.mesh, 1.5),
+        base_color: None,
+        metallic_roughness: Some(scene::png_rgb(4, 4, |x, y| {
+            [0, 89, if (x + y) % 2 == 0 { 255 } else { 0 }]
+        })),
+    });
     vec![
         ("cube_four_lights", cube),
         ("box_subpixel", subpixel),
@@ -249,6 +276,7 @@ pub fn comparison_scenes() -> Vec<(&'static str, SceneSpec)> {
         ("spot_dielectric", shaft),
         ("angle_sweep", angles),
         ("textured_plastic", textured),
+        ("coloured_metal", coloured),
     ]
 }
 

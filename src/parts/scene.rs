@@ -50,6 +50,9 @@ pub struct SceneSpec {
     pub node_extras: Option<Value>,
     /// Texture coordinates and the material's textures, if any.
     pub textures: Option<TextureSpec>,
+    /// Linear vertex colours (COLOR_0, float RGB), one per mesh vertex,
+    /// which multiply the base colour.
+    pub colours: Option<Vec<[f32; 3]>>,
 }
 
 /// The material's textures of a [`SceneSpec`], with the mesh's texture
@@ -109,6 +112,7 @@ impl SceneSpec {
             lights: Vec::new(),
             node_extras: None,
             textures: None,
+            colours: None,
         }
     }
 }
@@ -223,6 +227,20 @@ pub fn write_scene(spec: &SceneSpec, path: &Path) -> Result<()> {
             textures.push(json!({ "source": images.len() - 1, "sampler": 0 }));
             pbr[key] = json!({ "index": textures.len() - 1 });
         }
+    }
+
+    if let Some(colours) = &spec.colours {
+        assert_eq!(colours.len(), n, "one colour per vertex");
+        let at = bin.len();
+        bin.extend(bytes_of(
+            &colours.iter().flatten().copied().collect::<Vec<_>>(),
+        ));
+        extra_views.push(
+            json!({ "buffer": 0, "byteOffset": at, "byteLength": bin.len() - at, "target": 34962 }),
+        );
+        extra_accessors.push(json!({ "bufferView": 3 + extra_views.len() - 1,
+                                      "componentType": 5126, "count": n, "type": "VEC3" }));
+        attributes["COLOR_0"] = json!(3 + extra_accessors.len() - 1);
     }
 
     let lights = if spec.lights.is_empty() {

@@ -15,7 +15,9 @@ use glam::{DMat3, DMat4, DVec3, Mat4, Vec3};
 use rayon::prelude::*;
 use serde_json::Value;
 
-use super::texture::{load_textures, MaterialTextures, Texture, TextureRef, Textures};
+use super::texture::{
+    load_textures, vertex_colour_as_stored, MaterialTextures, Texture, TextureRef, Textures,
+};
 use crate::annotate::AnnotatedEdge;
 use crate::error::{Error, Result};
 use crate::load::{walk_nodes, Document, Loaded, PrimitiveRange};
@@ -368,6 +370,11 @@ pub struct Scene {
     /// Per-vertex texture coordinates of each TEXCOORD set that a texture
     /// reads (empty for the others; zeros where a primitive lacks it).
     pub texcoords: Vec<Vec<[f32; 2]>>,
+    /// Per-vertex linear colours (COLOR_0) as Cycles reads them back from
+    /// Blender's byte attribute ([`vertex_colour_as_stored`]); white where a
+    /// primitive has none, and empty when no primitive has them. Only the
+    /// materials marked [`MaterialTextures::vertex_colours`] read them.
+    pub colours: Vec<[f32; 3]>,
     pub lights: Vec<Light>,
     pub camera: Camera,
     pub edges: Vec<WorldEdge>,
@@ -464,7 +471,8 @@ impl Scene {
         let Some(textures) = self.material_textures.get(m as usize) else {
             return 0.0;
         };
-        let mut most = 0.0f64;
+        // Vertex colours are linear over each face: one "texel".
+        let mut most = if textures.vertex_colours { 1.0f64 } else { 0.0 };
         for r in [textures.base_color, textures.metallic_roughness]
             .into_iter()
             .flatten()
@@ -491,9 +499,9 @@ impl Scene {
     }
 
     /// Material `m` at barycentric (u, v) of triangle `tri` (weights
-    /// 1 − u − v, u, v of its corners), its textures read there and
-    /// multiplied with its factors as Blender's importer wires them; `None`
-    /// when `m` has no texture.
+    /// 1 − u − v, u, v of its corners), its textures and vertex colours
+    /// read there and multiplied with its factors as Blender's importer
+    /// wires them; `None` when `m` varies with neither.
     #[inline]
     pub fn material_at(&self, m: usize, tri: u32, u: f64, v: f64) -> Option<Material> {
         let textures = self.material_textures.get(m)?;
@@ -516,6 +524,14 @@ impl Scene {
         if let Some(t) = read(&textures.metallic_roughness) {
             material.roughness *= t[1];
             material.metallic *= t[2];
+        }
+        if textures.vertex_colours && !self.colours.is_empty() {
+            // Interpolated linearly, as Cycles interpolates the decoded
+            // corner colours.
+            let [a, b, c] = corners.map(|i| self.colours[i as usize]);
+            for (k, base) in material.base_color.iter_mut().enumerate() {
+                *base *= (1.0 - u - v) * a[k] as f64 + u * b[k] as f64 + v * c[k] as f64;
+            }
         }
         Some(material)
     }
@@ -751,11 +767,18 @@ pub fn build(
     materials.push(Material::cycles_default_surface());
     let no_material_coloured = no_material + 1;
     materials.push(Material {
-        base_color: [0.8; 3],
+        base_color: [1.0; 3],
         metallic: 0.0,
         roughness: 0.5,
         ..Material::default()
     });
+    material_textures.resize(materials.len(), MaterialTextures::default());
+    material_textures[no_material_coloured as usize].vertex_colours = true;
+    // A file material on a primitive with vertex colours: the importer
+    // makes a material of its own, the same but for its base colour, also
+    // multiplied by the colours. Here too, one per file material.
+    let mut coloured_variant = std::collections::HashMap::<u32, u32>::new();
+    let mut colours: Vec<[f32; 3]> = Vec::new();
 
     let mut positions = Vec::new();
     let mut normals = Vec::new();
@@ -774,7 +797,6 @@ pub fn build(
         }
     }
     let mut warned_no_material = false;
-    let mut warned_vertex_colours = false;
     for inst in &instances {
         let Some(mesh) = loaded.meshes.iter().find(|m| m.index == inst.mesh) else {
             continue;
@@ -797,21 +819,25 @@ pub fn build(
             None => normals.extend(std::iter::repeat_n(None, mesh.positions.len())),
         }
         for prim in &mesh.primitives {
-            let coloured = doc
-                .json
-                .pointer(&format!(
-                    "/meshes/{}/primitives/{}/attributes/COLOR_0",
-                    mesh.index, prim.primitive
-                ))
-                .is_some();
-            if coloured && !warned_vertex_colours {
-                warnings.push(format!(
-                    "meshes[{}].primitives[{}].attributes.COLOR_0: vertex colours are not rendered yet; ignored",
-                    mesh.index, prim.primitive
-                ));
-                warned_vertex_colours = true;
-            }
+            let coloured = read_vertex_colours(
+                doc,
+                mesh.index,
+                prim,
+                first_vertex,
+                positions.len(),
+                &mut colours,
+            )?;
             let material = match prim.material {
+                Some(m) if m < file_materials && coloured => {
+                    *coloured_variant.entry(m as u32).or_insert_with(|| {
+                        materials.push(materials[m]);
+                        material_textures.push(MaterialTextures {
+                            vertex_colours: true,
+                            ..material_textures[m]
+                        });
+                        (materials.len() - 1) as u32
+                    })
+                }
                 Some(m) if m < file_materials => m as u32,
                 _ => {
                     if !warned_no_material {
@@ -820,7 +846,7 @@ pub fn build(
                             mesh.index,
                             prim.primitive,
                             if coloured {
-                                "a default Principled BSDF (grey 0.8 for the vertex colours, roughness 0.5)"
+                                "a default Principled BSDF of the vertex colours, roughness 0.5"
                             } else {
                                 "Cycles' default surface, diffuse grey 0.8"
                             }
@@ -939,6 +965,9 @@ pub fn build(
             }
         }
     });
+    if !colours.is_empty() {
+        colours.resize(positions.len(), [1.0; 3]);
+    }
     let mut scene = Scene {
         positions,
         normals,
@@ -949,6 +978,7 @@ pub fn build(
         material_textures,
         textures,
         texcoords,
+        colours,
         lights,
         camera,
         edges,
@@ -959,6 +989,49 @@ pub fn build(
     };
     scene.give_edges_their_textures();
     Ok(scene)
+}
+
+/// Read a primitive's COLOR_0, if it has one, into `colours` (grown to
+/// `vertices`, white where unset), as Cycles reads them back from Blender
+/// ([`vertex_colour_as_stored`]); returns whether it had one.
+fn read_vertex_colours(
+    doc: &Document,
+    mesh: usize,
+    prim: &PrimitiveRange,
+    first_vertex: u32,
+    vertices: usize,
+    colours: &mut Vec<[f32; 3]>,
+) -> Result<bool> {
+    let Some(value) = doc.json.pointer(&format!(
+        "/meshes/{mesh}/primitives/{}/attributes/COLOR_0",
+        prim.primitive
+    )) else {
+        return Ok(false);
+    };
+    let path = format!(
+        "meshes[{mesh}].primitives[{}].attributes.COLOR_0",
+        prim.primitive
+    );
+    let index = value
+        .as_u64()
+        .ok_or_else(|| doc.invalid(&path, format!("{value} is not an accessor index")))?;
+    let read = crate::load::accessor::read_colours(doc, index as usize, &path)?;
+    if read.len() != prim.vertex_count as usize {
+        return Err(doc.invalid(
+            &path,
+            format!(
+                "{} colours for the primitive's {} vertices",
+                read.len(),
+                prim.vertex_count
+            ),
+        ));
+    }
+    colours.resize(vertices, [1.0; 3]);
+    let start = (first_vertex + prim.first_vertex) as usize;
+    for (slot, c) in colours[start..].iter_mut().zip(read) {
+        *slot = c.map(|x| vertex_colour_as_stored(x as f64) as f32);
+    }
+    Ok(true)
 }
 
 /// Read TEXCOORD_`set` of a primitive into `out` (its vertices' slots);

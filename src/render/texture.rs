@@ -144,11 +144,18 @@ impl UvTransform {
 pub struct MaterialTextures {
     pub base_color: Option<TextureRef>,
     pub metallic_roughness: Option<TextureRef>,
+    /// The base colour is also multiplied by the triangles' vertex colours
+    /// (COLOR_0), as in the material Blender's importer makes for a
+    /// primitive that has them ([`Scene::colours`](super::scene::Scene::colours)).
+    pub vertex_colours: bool,
 }
 
 impl MaterialTextures {
+    /// Whether the material varies over a surface: it has a texture or
+    /// reads vertex colours, and is read point by point
+    /// ([`Scene::material_at`](super::scene::Scene::material_at)).
     pub fn any(&self) -> bool {
-        self.base_color.is_some() || self.metallic_roughness.is_some()
+        self.base_color.is_some() || self.metallic_roughness.is_some() || self.vertex_colours
     }
 
     /// TEXCOORD sets read by these textures.
@@ -158,6 +165,29 @@ impl MaterialTextures {
             .flatten()
             .map(|t| t.texcoord)
     }
+}
+
+/// A linear vertex colour as Blender's glTF importer stores it and Cycles
+/// reads it back: the importer makes a `BYTE_COLOR` attribute, whose
+/// setter encodes each channel to sRGB with Blender's `linearrgb_to_srgb`
+/// and rounds it to a byte (`unit_float_to_uchar_clamp`); Cycles decodes
+/// each corner's bytes with `color_srgb_to_linear` before interpolating
+/// them (`triangle_attribute_float4`, `ATTR_ELEMENT_CORNER_BYTE`).
+/// Measured in bpy 4.5: 0.5 is stored as 188 and read as 0.502886.
+pub fn vertex_colour_as_stored(linear: f64) -> f64 {
+    let srgb = if linear < 0.003_130_8 {
+        linear.max(0.0) * 12.92
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    };
+    let byte = if srgb <= 0.0 {
+        0.0
+    } else if srgb > 1.0 - 0.5 / 255.0 {
+        255.0
+    } else {
+        (255.0 * srgb + 0.5).floor()
+    };
+    srgb_to_linear(byte / 255.0)
 }
 
 /// Cycles' `color_srgb_to_linear` (`util/color.h`).
@@ -356,6 +386,7 @@ pub fn load_textures(doc: &Document, warnings: &mut Vec<String>) -> Textures {
         refs.push(MaterialTextures {
             base_color: slot("baseColorTexture", true),
             metallic_roughness: slot("metallicRoughnessTexture", false),
+            vertex_colours: false,
         });
     }
     let mut decoded = Vec::with_capacity(textures.len());
