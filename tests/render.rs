@@ -791,6 +791,52 @@ fn textures_are_read_where_blender_reads_them_and_bad_ones_are_reported() {
         "{:?}",
         scene.warnings
     );
+    // An emissive texture: its colour times the emissive factor, as the
+    // importer multiplies them into the Emission Color.
+    let mut glowing = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    glowing.document.json["materials"][0]["emissiveTexture"] = serde_json::json!({ "index": 0 });
+    glowing.document.json["materials"][0]["emissiveFactor"] = serde_json::json!([0.5, 0.25, 1.0]);
+    let scene = build(&glowing, None, &CameraChoice::First, 64, 48).unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    for t in 0..scene.triangles.len() as u32 {
+        let m = scene.material_at(0, t, 0.3, 0.3).unwrap();
+        for (k, factor) in [0.5, 0.25, 1.0].into_iter().enumerate() {
+            let ratio = m.emission[k] / factor;
+            assert!(
+                (ratio - m.base_color[k]).abs() < 1e-12,
+                "the base colour's texture, so the same colour: {:?} {:?}",
+                m.emission,
+                m.base_color
+            );
+        }
+    }
+    // Transparency that Cycles would render and we do not: reported. An
+    // occlusion texture is not (Cycles ignores it too).
+    for (mode, alpha, textured, reported) in [
+        ("BLEND", 0.5, false, true),
+        ("BLEND", 1.0, false, false),
+        ("BLEND", 1.0, true, true),
+        ("MASK", 0.4, false, true),
+        ("MASK", 0.6, false, false),
+    ] {
+        let mut clear = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+        let material = &mut clear.document.json["materials"][0];
+        material["alphaMode"] = serde_json::json!(mode);
+        material["occlusionTexture"] = serde_json::json!({ "index": 1 });
+        let pbr = &mut material["pbrMetallicRoughness"];
+        pbr["baseColorFactor"] = serde_json::json!([1.0, 1.0, 1.0, alpha]);
+        if !textured {
+            pbr.as_object_mut().unwrap().remove("baseColorTexture");
+        }
+        let scene = build(&clear, None, &CameraChoice::First, 64, 48).unwrap();
+        assert_eq!(
+            warned(&scene, "materials[0].alphaMode"),
+            reported,
+            "{mode} {alpha} {textured}: {:?}",
+            scene.warnings
+        );
+        assert!(!warned(&scene, "occlusion"), "{:?}", scene.warnings);
+    }
     // A TEXCOORD_0 that is not one per vertex: refused, with its place.
     let mut short = edgeflux::load(&file, &ReadOptions::default()).unwrap();
     short.document.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] =

@@ -685,10 +685,12 @@ fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded
     let material = &scene.materials[m];
     let nv = n.dot(view);
     let textured;
+    let mut rgb = material.emission;
     let here = match scene.material_textures.get(m) {
         Some(t) if t.any() => match scene.material_at(m, tri, u, v) {
             Some(at) => {
                 textured = prepared[m].at(material, &at);
+                rgb = at.emission;
                 &textured
             }
             None => &prepared[m],
@@ -696,7 +698,6 @@ fn shade_lit(sh: Shader, tri: u32, x: f64, y: f64, known: KnownLights) -> Shaded
         _ => &prepared[m],
     };
     let setup = here.setup(nv);
-    let mut rgb = material.emission;
     let (mut lit, mut facing) = (0u64, 0u64);
     let bit = |i: usize| if i < 64 { 1u64 << i } else { 0 };
     let eps = 1e-6 * scene.extent + 1e-7 * hit.abs().max_element();

@@ -473,10 +473,7 @@ impl Scene {
         };
         // Vertex colours are linear over each face: one "texel".
         let mut most = if textures.vertex_colours { 1.0f64 } else { 0.0 };
-        for r in [textures.base_color, textures.metallic_roughness]
-            .into_iter()
-            .flatten()
-        {
+        for r in textures.slots().flatten() {
             let (Some(texture), Some(uvs)) = (
                 self.textures[r.texture].as_ref(),
                 self.texcoords.get(r.texcoord).filter(|t| !t.is_empty()),
@@ -524,6 +521,11 @@ impl Scene {
         if let Some(t) = read(&textures.metallic_roughness) {
             material.roughness *= t[1];
             material.metallic *= t[2];
+        }
+        if let Some(e) = read(&textures.emissive) {
+            for (k, emission) in material.emission.iter_mut().enumerate() {
+                *emission *= e[k];
+            }
         }
         if textures.vertex_colours && !self.colours.is_empty() {
             // Interpolated linearly, as Cycles interpolates the decoded
@@ -580,6 +582,39 @@ fn rgb(v: Option<&Value>, default: [f64; 3]) -> [f64; 3] {
     }
 }
 
+/// A warning for a material that Cycles renders transparent and edgeflux
+/// renders opaque: alphaMode BLEND with an alpha below 1 or a base colour
+/// texture (whose alpha the importer wires to the Alpha input), or MASK
+/// with either (the importer then clips the alpha at alphaCutoff; below
+/// it, the surface vanishes).
+fn alpha_warning(m: &Value, i: usize, warnings: &mut Vec<String>) {
+    let mode = m
+        .get("alphaMode")
+        .and_then(Value::as_str)
+        .unwrap_or("OPAQUE");
+    if mode == "OPAQUE" {
+        return;
+    }
+    let pbr = m.get("pbrMetallicRoughness");
+    let alpha = pbr
+        .and_then(|p| p.get("baseColorFactor"))
+        .and_then(|c| c.get(3))
+        .and_then(Value::as_f64)
+        .unwrap_or(1.0);
+    let textured = pbr.and_then(|p| p.get("baseColorTexture")).is_some();
+    let cutoff = m.get("alphaCutoff").and_then(Value::as_f64).unwrap_or(0.5);
+    let transparent = match mode {
+        "MASK" => textured || alpha < cutoff,
+        _ => textured || alpha < 1.0,
+    };
+    if transparent {
+        warnings.push(format!(
+            "materials[{i}].alphaMode: {mode} (alpha {alpha}{}): transparency is not rendered; shaded opaque",
+            if textured { ", and the base colour texture's" } else { "" }
+        ));
+    }
+}
+
 fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
     let json = &loaded.document.json;
     let list = json
@@ -596,13 +631,14 @@ fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
                 .unwrap_or(d)
         };
         let base = rgb(pbr.and_then(|p| p.get("baseColorFactor")), [1.0; 3]);
-        for tex in ["normalTexture", "occlusionTexture", "emissiveTexture"] {
-            if m.get(tex).is_some() {
-                warnings.push(format!(
-                    "materials[{i}].{tex}: textures are not supported yet; ignored"
-                ));
-            }
+        // occlusionTexture is ignored, as in Cycles: the importer wires it
+        // to its glTF Material Output group, which no shader reads.
+        if m.get("normalTexture").is_some() {
+            warnings.push(format!(
+                "materials[{i}].normalTexture: normal maps are not rendered yet; ignored"
+            ));
         }
+        alpha_warning(m, i, warnings);
         // Blender's importer sets the emission's strength to
         // KHR_materials_emissive_strength's emissiveStrength (default 1).
         let strength = m
@@ -746,7 +782,11 @@ pub fn build(
     let mut sets_used = Vec::new();
     for t in &mut material_textures {
         // A texture that could not be read leaves its slot to the factor.
-        for slot in [&mut t.base_color, &mut t.metallic_roughness] {
+        for slot in [
+            &mut t.base_color,
+            &mut t.metallic_roughness,
+            &mut t.emissive,
+        ] {
             if slot.is_some_and(|r| textures[r.texture].is_none()) {
                 *slot = None;
             }

@@ -144,6 +144,10 @@ impl UvTransform {
 pub struct MaterialTextures {
     pub base_color: Option<TextureRef>,
     pub metallic_roughness: Option<TextureRef>,
+    /// `emissiveTexture`, an sRGB colour times the emission (the factor
+    /// times KHR_materials_emissive_strength), as the importer multiplies
+    /// them into the Principled BSDF's Emission Color.
+    pub emissive: Option<TextureRef>,
     /// The base colour is also multiplied by the triangles' vertex colours
     /// (COLOR_0), as in the material Blender's importer makes for a
     /// primitive that has them ([`Scene::colours`](super::scene::Scene::colours)).
@@ -155,15 +159,17 @@ impl MaterialTextures {
     /// reads vertex colours, and is read point by point
     /// ([`Scene::material_at`](super::scene::Scene::material_at)).
     pub fn any(&self) -> bool {
-        self.base_color.is_some() || self.metallic_roughness.is_some() || self.vertex_colours
+        self.slots().any(|t| t.is_some()) || self.vertex_colours
+    }
+
+    /// The texture slots, read or not.
+    pub fn slots(&self) -> impl Iterator<Item = Option<TextureRef>> {
+        [self.base_color, self.metallic_roughness, self.emissive].into_iter()
     }
 
     /// TEXCOORD sets read by these textures.
     pub fn sets(&self) -> impl Iterator<Item = usize> {
-        [self.base_color, self.metallic_roughness]
-            .into_iter()
-            .flatten()
-            .map(|t| t.texcoord)
+        self.slots().flatten().map(|t| t.texcoord)
     }
 }
 
@@ -337,9 +343,10 @@ pub fn load_textures(doc: &Document, warnings: &mut Vec<String>) -> Textures {
     let mut used: Vec<Option<bool>> = vec![None; textures.len()];
     let mut refs = Vec::with_capacity(materials.len());
     for (i, m) in materials.iter().enumerate() {
+        // `key` is the slot's JSON pointer within the material.
         let mut slot = |key: &str, colour: bool| -> Option<TextureRef> {
-            let info = m.pointer(&format!("/pbrMetallicRoughness/{key}"))?;
-            let here = format!("materials[{i}].pbrMetallicRoughness.{key}");
+            let info = m.pointer(&format!("/{key}"))?;
+            let here = format!("materials[{i}].{}", key.replace('/', "."));
             let Some(t) = info
                 .get("index")
                 .and_then(Value::as_u64)
@@ -384,8 +391,9 @@ pub fn load_textures(doc: &Document, warnings: &mut Vec<String>) -> Textures {
             })
         };
         refs.push(MaterialTextures {
-            base_color: slot("baseColorTexture", true),
-            metallic_roughness: slot("metallicRoughnessTexture", false),
+            base_color: slot("pbrMetallicRoughness/baseColorTexture", true),
+            metallic_roughness: slot("pbrMetallicRoughness/metallicRoughnessTexture", false),
+            emissive: slot("emissiveTexture", true),
             vertex_colours: false,
         });
     }
