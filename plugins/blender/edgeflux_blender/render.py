@@ -80,6 +80,31 @@ def render_to(scene, path):
 LIGHT_SEED_STRIDE = 7919
 
 
+def _mute_emission():
+    """Set every emitting Principled BSDF's Emission Strength to 0 (its
+    link, if any, removed); returns what restores them: (socket, value,
+    linked-from socket). A material that emits nothing (black or unlinked
+    zero strength) is left as it is."""
+    muted = []
+    for mat in bpy.data.materials:
+        if not mat.use_nodes:
+            continue
+        for node in mat.node_tree.nodes:
+            if node.type != "BSDF_PRINCIPLED":
+                continue
+            colour, strength = node.inputs["Emission Color"], node.inputs["Emission Strength"]
+            emits_colour = colour.is_linked or any(c != 0.0 for c in colour.default_value[:3])
+            emits = strength.is_linked or strength.default_value != 0.0
+            if not (emits_colour and emits):
+                continue
+            source = strength.links[0].from_socket if strength.is_linked else None
+            for link in list(strength.links):
+                mat.node_tree.links.remove(link)
+            muted.append((strength, strength.default_value, source))
+            strength.default_value = 0.0
+    return muted
+
+
 def render_per_light(scene, path, seed):
     """Render each light alone at the scene's sample count and write their
     sum to `path` (float32 R, G, B, ZIP). Direct light is linear in the
@@ -87,7 +112,8 @@ def render_per_light(scene, path, seed):
     without the noise of Cycles picking one light per sample: at a glossy
     highlight that one light makes, that pick alone leaves a relative noise
     of √((L − 1)/N) with L lights and N samples (5.4% for four lights at 1024
-    spp). Returns the number of lights rendered."""
+    spp). Emission is in the first render only. Returns the number of
+    lights rendered."""
     import OpenEXR
     import numpy as np
 
@@ -99,11 +125,15 @@ def render_per_light(scene, path, seed):
         return len(lights)
     total = None
     part = path + ".light.exr"
+    muted = []
     try:
         for k, light in enumerate(lights):
             for other in lights:
                 other.hide_render = other is not light
             scene.cycles.seed = seed + LIGHT_SEED_STRIDE * k
+            if k == 1:
+                # Emission belongs in the sum once: the first render has it.
+                muted = _mute_emission()
             render_to(scene, part)
             image = read_exr_rgb(part).astype(np.float64)
             total = image if total is None else total + image
@@ -111,6 +141,10 @@ def render_per_light(scene, path, seed):
         for light in lights:
             light.hide_render = False
         scene.cycles.seed = seed
+        for socket, value, source in muted:
+            socket.default_value = value
+            if source is not None:
+                socket.id_data.links.new(source, socket)
         if os.path.exists(part):
             os.remove(part)
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
