@@ -934,6 +934,44 @@ fn vertex_colours_are_read_as_blender_stores_them() {
     }
 }
 
+/// An emitting fillet shows its emission over the area it covers, as the
+/// Cycles edge reference's fillets keep their material's emission: with
+/// every light dark, each edge pixel holds the emission times the
+/// fillet's coverage there, corner patches included.
+#[test]
+fn fillets_emit_over_their_coverage() {
+    let file = fixture("comparison/textured_plastic.glb");
+    let mut loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+    let json = &mut loaded.document.json;
+    let emission = [0.3, 0.2, 0.25];
+    json["materials"][0]["emissiveFactor"] = serde_json::json!(emission);
+    for light in json["extensions"]["KHR_lights_punctual"]["lights"]
+        .as_array_mut()
+        .unwrap()
+    {
+        light["intensity"] = serde_json::json!(0.0);
+    }
+    let frame = render(&loaded, &small(true)).unwrap();
+    let mut checked = 0;
+    for (rgb, &a) in frame.edge.radiance.iter().zip(&frame.edge.coverage) {
+        if a <= 0.0 {
+            assert_eq!(*rgb, [0.0; 3]);
+            continue;
+        }
+        for c in 0..3 {
+            // Float32 sums of each pixel's splats; the coverage is capped
+            // at 1 where fillets overlap.
+            let want = emission[c] * a as f64;
+            assert!(
+                (rgb[c] as f64 - want).abs() <= 1e-5 * want.max(1e-3) || a >= 1.0,
+                "{rgb:?} for coverage {a}"
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} edge pixels");
+}
+
 /// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
 /// against `truth` over the pixels `keep` holds (the RMSE over those where
 /// either is above 1e-3 of the truth's peak), and that pixel count.

@@ -153,6 +153,9 @@ struct SliceLight {
     /// φ-start): where in the slice the highlight sits.
     cells: [f64; CELLS],
     cell_moments: [f64; CELLS],
+    /// The slice material's emitted radiance (lit or not), which its pixel
+    /// coverage premultiplies.
+    emission: [f64; 3],
     /// The slice's centre point and projection factor K there (where the
     /// slice was needed and lit), which a splat step at the node's own
     /// parameter reuses.
@@ -207,6 +210,22 @@ impl EdgeSplats {
             area: area as f32,
             cut: cut as f32,
         });
+    }
+}
+
+/// An emitting corner patch's own light: its emitted radiance times the
+/// pixel coverage of each splat, premultiplied as the reflected light is
+/// (the Cycles edge reference keeps the fillet material's emission). A
+/// textured emission is taken at the edge's midpoint, as the patch's
+/// material is. (A fillet's is added per slice: [`SliceLight::emission`].)
+fn glow(splats: &mut [Splat], emission: [f64; 3]) {
+    if emission == [0.0; 3] {
+        return;
+    }
+    for s in splats {
+        for c in 0..3 {
+            s.rgb[c] += (emission[c] * s.area as f64) as f32;
+        }
     }
 }
 
@@ -949,6 +968,8 @@ fn draw_edge<'a>(
     // A textured fillet's material per slice at the node being lit (kept
     // from node to node, not allocated for each).
     let mut slice_materials: Vec<Prepared> = Vec::new();
+    let mut slice_emission: Vec<[f64; 3]> = Vec::new();
+    let emission = scene.materials[e.material as usize].emission;
     let mut lighting_at = |t: f64,
                            need: &[bool],
                            out: &mut [SliceLight],
@@ -962,17 +983,25 @@ fn draw_edge<'a>(
         // gives each profile vertex the UV of its projection onto the face
         // of its side (measured on the bevelled cube of textured_plastic).
         slice_materials.clear();
+        slice_emission.clear();
         if let Some((m, factors_prepared, factors)) = textured {
-            slice_materials.extend((0..slices).map(|s| {
+            for s in 0..slices {
                 let frac = (s as f64 + 0.5) / slices as f64;
                 let x = point(phi0 + frac * (phi1 - phi0), t);
-                scene
-                    .side_material_at(e, m, usize::from(frac > 0.5), x)
-                    .map_or_else(
-                        || material.clone(),
-                        |here| factors_prepared.at(factors, &here),
-                    )
-            }));
+                match scene.side_material_at(e, m, usize::from(frac > 0.5), x) {
+                    Some(here) => {
+                        slice_materials.push(factors_prepared.at(factors, &here));
+                        slice_emission.push(here.emission);
+                    }
+                    None => {
+                        slice_materials.push(material.clone());
+                        slice_emission.push(emission);
+                    }
+                }
+            }
+        }
+        for (s, light) in out.iter_mut().enumerate() {
+            light.emission = slice_emission.get(s).copied().unwrap_or(emission);
         }
         let here = (!slice_materials.is_empty()).then_some(&*slice_materials);
         let slice_material = |s: usize| here.map_or(material, |h| &h[s]);
@@ -1445,12 +1474,15 @@ fn draw_edge<'a>(
             let (Some(lo), Some(hi)) = (bound_line(s * CELLS), bound_line((s + 1) * CELLS)) else {
                 continue;
             };
+            // The slice's own emission, over the area it covers.
+            let glow: [f64; 3] = std::array::from_fn(|c| mix(l0.emission[c], l1.emission[c]));
             let mut add = |pixel: u32, spec_len: f64, even_len: f64| {
+                let area = width * even_len;
                 out.add(
                     pixel,
-                    spec.map(|v| v * spec_len),
+                    std::array::from_fn(|c| spec[c] * spec_len + glow[c] * area),
                     diff.map(|v| v * even_len),
-                    width * even_len,
+                    area,
                     0.0,
                 )
             };
@@ -1601,7 +1633,11 @@ pub fn render_edges(
         .collect();
     let per_corner: Vec<Vec<Splat>> = corners
         .par_iter()
-        .map(|c| super::corner::draw_corner(scene, &occluders, faces, prepared, c))
+        .map(|c| {
+            let mut s = super::corner::draw_corner(scene, &occluders, faces, prepared, c);
+            glow(&mut s, scene.materials[c.material as usize].emission);
+            s
+        })
         .collect();
     // Accumulate in edge order, then the corners in vertex order: the same
     // sums whatever the thread count. Splats touch few pixels (a 1M-triangle

@@ -401,7 +401,7 @@ impl Scene {
         }
         let mut edges = std::mem::take(&mut self.edges);
         let mut added: Vec<Material> = Vec::new();
-        let mut made: std::collections::HashMap<[u64; 6], u32> = Default::default();
+        let mut made: std::collections::HashMap<[u64; 9], u32> = Default::default();
         for e in &mut edges {
             let m = e.material;
             let Some(material) = self.edge_material_at(e, m, 0.5) else {
@@ -414,6 +414,9 @@ impl Scene {
                 material.base_color[2].to_bits(),
                 material.metallic.to_bits(),
                 material.roughness.to_bits(),
+                material.emission[0].to_bits(),
+                material.emission[1].to_bits(),
+                material.emission[2].to_bits(),
             ];
             let first = self.materials.len();
             e.textured_material = Some(m);
@@ -428,7 +431,8 @@ impl Scene {
 
     /// Textured material `m` where the fillet of edge `e` lies at
     /// parameter `t` (P0 + t (P1 − P0)): the mean of its two faces at that
-    /// point of the sharp edge (base colour, metallic and roughness each);
+    /// point of the sharp edge (base colour, metallic, roughness and
+    /// emission each);
     /// `None` when `m` has no texture.
     pub fn edge_material_at(&self, e: &WorldEdge, m: u32, t: f64) -> Option<Material> {
         let p = e.p0 + (e.p1 - e.p0) * t;
@@ -442,6 +446,9 @@ impl Scene {
         let mut material = sides[0];
         for k in 0..3 {
             material.base_color[k] = 0.5 * (sides[0].base_color[k] + sides[1].base_color[k]);
+        }
+        for k in 0..3 {
+            material.emission[k] = 0.5 * (sides[0].emission[k] + sides[1].emission[k]);
         }
         material.metallic = 0.5 * (sides[0].metallic + sides[1].metallic);
         material.roughness = 0.5 * (sides[0].roughness + sides[1].roughness);
