@@ -480,14 +480,55 @@ pub(super) fn draw_corner(
     scene: &Scene,
     occluders: &CutAway,
     faces: &FaceBuffers,
-    prepared: &[Prepared],
+    material: &Prepared,
     corner: &Corner,
 ) -> Vec<Splat> {
     let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
     if surely_hidden(scene, occluders, faces, corner, &own, &last_judged) {
         return Vec::new();
     }
-    draw_corner_in_full(scene, occluders, faces, prepared, corner)
+    draw_corner_in_full(scene, occluders, faces, material, corner)
+}
+
+/// The material of a corner patch: `corner.material` (its first edge's),
+/// or, where that edge's material varies over the surface (textures,
+/// vertex colours), the mean of its three faces' at the corner's vertex,
+/// prepared from the file's material. Also its emission.
+pub(super) fn corner_material<'p>(
+    scene: &Scene,
+    prepared: &'p [Prepared],
+    corner: &Corner,
+) -> (std::borrow::Cow<'p, Prepared>, [f64; 3]) {
+    let plain = || {
+        (
+            std::borrow::Cow::Borrowed(&prepared[corner.material as usize]),
+            scene.materials[corner.material as usize].emission,
+        )
+    };
+    let Some(m) = scene.edges[corner.trims[0].0].textured_material else {
+        return plain();
+    };
+    let at: Vec<_> = corner
+        .tris
+        .iter()
+        .filter_map(|&tri| scene.material_at_point(m, tri, corner.vertex))
+        .collect();
+    let Some(&first) = at.first() else {
+        return plain();
+    };
+    let n = at.len() as f64;
+    let mut mean = first;
+    for k in 0..3 {
+        mean.base_color[k] = at.iter().map(|x| x.base_color[k]).sum::<f64>() / n;
+        mean.emission[k] = at.iter().map(|x| x.emission[k]).sum::<f64>() / n;
+    }
+    mean.metallic = at.iter().map(|x| x.metallic).sum::<f64>() / n;
+    mean.roughness = at.iter().map(|x| x.roughness).sum::<f64>() / n;
+    let factors = &scene.materials[m as usize];
+    (
+        std::borrow::Cow::Owned(prepared[m as usize].at(factors, &mean)),
+        mean.emission,
+    )
 }
 
 /// [`draw_corner`] without the test that skips a hidden patch.
@@ -495,7 +536,7 @@ fn draw_corner_in_full(
     scene: &Scene,
     occluders: &CutAway,
     faces: &FaceBuffers,
-    prepared: &[Prepared],
+    material: &Prepared,
     corner: &Corner,
 ) -> Vec<Splat> {
     let cam = &scene.camera;
@@ -514,7 +555,6 @@ fn draw_corner_in_full(
     {
         return out.splats;
     }
-    let material = &prepared[corner.material as usize];
     // The patch's own faces, and the last triangle judged against them.
     let (own, last_judged) = (corner.own(), Cell::new(NOT_SEEN));
     let screen = |x: DVec3| cam.project(x).map(|p| [p.0, p.1]);
@@ -1408,7 +1448,8 @@ mod tests {
             for corner in &corners {
                 let (own, last) = (corner.own(), Cell::new(NOT_SEEN));
                 let called_hidden = surely_hidden(&scene, &occluders, &faces, corner, &own, &last);
-                let splats = draw_corner_in_full(&scene, &occluders, &faces, &prepared, corner);
+                let material = &prepared[corner.material as usize];
+                let splats = draw_corner_in_full(&scene, &occluders, &faces, material, corner);
                 assert!(
                     !called_hidden || splats.is_empty(),
                     "{}: the corner at {:?} was called hidden but draws {} splats",
@@ -1652,5 +1693,47 @@ mod tests {
             }
         }
         assert!((integral(6, 0) - 1.0 / 7.0).abs() > 1e-6);
+    }
+
+    /// A corner patch of a material that varies over the surface takes
+    /// the mean of its three faces' at the corner's vertex: on the
+    /// vertex-coloured cube, the metal's F0 (its base colour) is the mean
+    /// of the three faces' stored colours there, and its emission that of
+    /// an emissive factor.
+    #[test]
+    fn a_varying_corner_takes_its_faces_at_its_vertex() {
+        use crate::render::face::tests::scene_annotated_with;
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let path = root.join("fixtures/comparison/coloured_metal.glb");
+        let (scene, _, prepared) = scene_annotated_with(&path, 160, 120, Some(&Default::default()));
+        let corners = super::super::splat::trims_and_corners(&scene.edges, scene.extent).corners;
+        assert!(!corners.is_empty());
+        for corner in &corners {
+            let (material, emission) = corner_material(&scene, &prepared, corner);
+            assert_eq!(emission, [0.0; 3]);
+            let mut mean = [0.0f64; 3];
+            for &tri in &corner.tris {
+                let at = scene.triangles[tri as usize]
+                    .into_iter()
+                    .find(|&i| {
+                        scene.positions[i as usize]
+                            .as_dvec3()
+                            .distance(corner.vertex)
+                            < 1e-9
+                    })
+                    .expect("the face has the corner's vertex");
+                for (k, m) in mean.iter_mut().enumerate() {
+                    *m += scene.colours[at as usize][k] as f64 / 3.0;
+                }
+            }
+            for k in 0..3 {
+                assert!(
+                    (material.f0_metal[k] - mean[k]).abs() < 1e-6,
+                    "corner at {:?}: F0 {:?}, faces' mean {mean:?}",
+                    corner.vertex,
+                    material.f0_metal
+                );
+            }
+        }
     }
 }

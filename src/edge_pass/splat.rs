@@ -215,9 +215,10 @@ impl EdgeSplats {
 
 /// An emitting corner patch's own light: its emitted radiance times the
 /// pixel coverage of each splat, premultiplied as the reflected light is
-/// (the Cycles edge reference keeps the fillet material's emission). A
-/// textured emission is taken at the edge's midpoint, as the patch's
-/// material is. (A fillet's is added per slice: [`SliceLight::emission`].)
+/// (the Cycles edge reference keeps the fillet material's emission); a
+/// textured one is the patch's material's, at its vertex
+/// ([`super::corner::corner_material`]). A fillet's is added per slice
+/// ([`SliceLight::emission`]).
 fn glow(splats: &mut [Splat], emission: [f64; 3]) {
     if emission == [0.0; 3] {
         return;
@@ -1634,8 +1635,9 @@ pub fn render_edges(
     let per_corner: Vec<Vec<Splat>> = corners
         .par_iter()
         .map(|c| {
-            let mut s = super::corner::draw_corner(scene, &occluders, faces, prepared, c);
-            glow(&mut s, scene.materials[c.material as usize].emission);
+            let (material, emission) = super::corner::corner_material(scene, prepared, c);
+            let mut s = super::corner::draw_corner(scene, &occluders, faces, &material, c);
+            glow(&mut s, emission);
             s
         })
         .collect();

@@ -465,7 +465,12 @@ impl Scene {
         side: usize,
         x: DVec3,
     ) -> Option<Material> {
-        let tri = e.faces[side];
+        self.material_at_point(m, e.faces[side], x)
+    }
+
+    /// Varying material `m` on triangle `tri` where point `x` projects onto
+    /// its plane; `None` when `m` does not vary.
+    pub fn material_at_point(&self, m: u32, tri: u32, x: DVec3) -> Option<Material> {
         let [a, b, c] = self.triangles[tri as usize].map(|i| self.positions[i as usize].as_dvec3());
         let (u, v) = barycentric(a, b, c, x);
         self.material_at(m as usize, tri, u, v)
