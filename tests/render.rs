@@ -972,6 +972,45 @@ fn fillets_emit_over_their_coverage() {
     assert!(checked > 100, "{checked} edge pixels");
 }
 
+/// KHR_materials_specular's specularFactor k sets the dielectric layer's
+/// IOR as Cycles adjusts it for the importer's Specular IOR Level k/2: F0
+/// times k, and the IOR of that F0. Measured against Cycles on
+/// spot_dielectric (IOR 2.2) at k = 0.3 and 1.9 (reference.py --spp-face
+/// 128 --spp-edge 1024): face flux 0.99998 and RMSE 0.41%, edge flux
+/// 1.0003 and RMSE 2.9%, for both; ignoring k, face flux 0.962 and 1.039.
+#[test]
+fn specular_factor_sets_the_ior_as_cycles_adjusts_it() {
+    use edgeflux::render::scene::build;
+    let file = fixture("comparison/spot_dielectric.glb");
+    for (k, tint, want_warning) in [
+        (0.3, [1.0, 1.0, 1.0], false),
+        (1.9, [1.0, 1.0, 1.0], false),
+        (1.0, [1.0, 0.5, 0.5], true),
+        (0.0, [1.0, 1.0, 1.0], false),
+    ] {
+        let mut loaded = edgeflux::load(&file, &ReadOptions::default()).unwrap();
+        let material = &mut loaded.document.json["materials"][0];
+        let ior = material["extensions"]["KHR_materials_ior"]["ior"]
+            .as_f64()
+            .unwrap_or(1.5);
+        material["extensions"]["KHR_materials_specular"] =
+            serde_json::json!({ "specularFactor": k, "specularColorFactor": tint });
+        let scene = build(&loaded, None, &CameraChoice::First, 64, 48).unwrap();
+        let f0 = ((ior - 1.0) / (ior + 1.0)).powi(2) * k;
+        let want = (1.0 + f0.sqrt()) / (1.0 - f0.sqrt());
+        let got = scene.materials[0].ior;
+        assert!(
+            (got - want).abs() < 1e-12,
+            "k = {k}: IOR {got}, want {want}"
+        );
+        let warned = scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("KHR_materials_specular"));
+        assert_eq!(warned, want_warning, "{:?}", scene.warnings);
+    }
+}
+
 /// The total flux ratio − 1 and the per-pixel relative RMSE of `ours`
 /// against `truth` over the pixels `keep` holds (the RMSE over those where
 /// either is above 1e-3 of the truth's peak), and that pixel count.

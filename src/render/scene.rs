@@ -627,6 +627,57 @@ fn alpha_warning(m: &Value, i: usize, warnings: &mut Vec<String>) {
     }
 }
 
+/// The dielectric layer's IOR under KHR_materials_specular's
+/// `specularFactor` k. Blender's importer sets the Principled BSDF's
+/// Specular IOR Level to k/2, and Cycles then scales the layer's F0 by
+/// twice the level and takes the IOR of that F0 (`svm_node_closure_bsdf`):
+/// F0 = ((η − 1)/(η + 1))² k, η' = (1 + √F0)/(1 − √F0). Its white
+/// specularColorFactor tint leaves the layer as it is; another tint, and
+/// the extension's textures, are reported and not rendered.
+fn specular_ior(ext: &Value, ior: f64, i: usize, warnings: &mut Vec<String>) -> f64 {
+    let here = format!("materials[{i}].extensions.KHR_materials_specular");
+    for texture in ["specularTexture", "specularColorTexture"] {
+        if ext.get(texture).is_some() {
+            warnings.push(format!("{here}.{texture}: not rendered yet; ignored"));
+        }
+    }
+    let tint = rgb(ext.get("specularColorFactor"), [1.0; 3]);
+    if tint != [1.0; 3] {
+        warnings.push(format!(
+            "{here}.specularColorFactor: the tint {tint:?} is not rendered yet; the layer is untinted"
+        ));
+    }
+    let factor = match ext.get("specularFactor") {
+        None => return ior,
+        Some(v) => match v.as_f64() {
+            Some(k) if k >= 0.0 => k,
+            _ => {
+                warnings.push(format!(
+                    "{here}.specularFactor: {v} is not a factor of 0 or more; using 1"
+                ));
+                return ior;
+            }
+        },
+    };
+    if factor == 1.0 {
+        return ior;
+    }
+    let f0 = ((ior - 1.0) / (ior + 1.0)).powi(2) * factor;
+    let root = f0.sqrt();
+    let adjusted = if root < 1.0 {
+        (1.0 + root) / (1.0 - root)
+    } else {
+        f64::INFINITY
+    };
+    if adjusted > 10.0 {
+        warnings.push(format!(
+            "{here}.specularFactor: {factor} makes an F0 of {f0:.3}, past the IOR of 10 that we render; using 10"
+        ));
+        return 10.0;
+    }
+    adjusted
+}
+
 fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
     let json = &loaded.document.json;
     let list = json
@@ -671,10 +722,18 @@ fn materials(loaded: &Loaded, warnings: &mut Vec<String>) -> Vec<Material> {
                 }
             },
         };
+        let ior = match m.pointer("/extensions/KHR_materials_specular") {
+            Some(ext) => specular_ior(ext, ior, i, warnings),
+            None => ior,
+        };
         if let Some(exts) = m.get("extensions").and_then(Value::as_object) {
             for name in exts.keys() {
-                if !["KHR_materials_emissive_strength", "KHR_materials_ior"]
-                    .contains(&name.as_str())
+                if ![
+                    "KHR_materials_emissive_strength",
+                    "KHR_materials_ior",
+                    "KHR_materials_specular",
+                ]
+                .contains(&name.as_str())
                 {
                     warnings.push(format!(
                         "materials[{i}].extensions.{name}: not rendered yet; shaded by its pbrMetallicRoughness factors alone"
