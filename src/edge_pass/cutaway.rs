@@ -300,9 +300,10 @@ fn strip_reach(e: &WorldEdge) -> f64 {
 /// unit `dir` up to `reach` meets the cove again: a ray into the cove's
 /// circle leaves it through the circle's other side, and is shadowed
 /// there if that point lies on the arc (the solid between the arc and the
-/// sharp corner stands in its way).
+/// sharp corner stands in its way). Asked only of coves.
 fn cove_shadows_itself(e: &WorldEdge, origin: DVec3, dir: DVec3, reach: f64) -> bool {
-    e.concave && meets_arc(e, origin, dir, reach)
+    debug_assert!(e.concave, "a convex fillet never meets its own arc again");
+    meets_arc(e, origin, dir, reach)
 }
 
 /// Whether the segment from `origin` along unit `dir` up to `reach` meets
