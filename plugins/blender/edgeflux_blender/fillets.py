@@ -148,6 +148,33 @@ def mark_split_seams(mesh, sides, tree, reach, annotated):
     return int(sharp.sum())
 
 
+def float_colours(mesh):
+    """Make every byte colour attribute a float one of the same (decoded,
+    linear) values. The Bevel modifier interpolates a BYTE_COLOR
+    attribute's sRGB bytes for the corners it adds, which is darker than
+    the linear blend Cycles makes across a face: on coloured_metal the
+    bevelled faces' inset corners came out 1.2% darker on average (up to
+    1.9%) than the file's colours at their positions, and the full
+    reference's faces 0.7 to 1.1% darker than the face reference's. Float
+    colours are interpolated linearly, as UVs are; the file's own corners
+    keep their values. Returns how many attributes were converted."""
+    attrs = list(mesh.color_attributes)
+    if not any(a.data_type == "BYTE_COLOR" for a in attrs):
+        return 0
+    render_index = mesh.color_attributes.render_color_index
+    converted = 0
+    for attr in attrs:
+        name, domain, kind = attr.name, attr.domain, attr.data_type
+        values = np.zeros(len(attr.data) * 4, np.float32)
+        attr.data.foreach_get("color", values)
+        mesh.color_attributes.remove(attr)
+        new = mesh.color_attributes.new(name, "FLOAT_COLOR" if kind == "BYTE_COLOR" else kind, domain)
+        new.data.foreach_set("color", values)
+        converted += kind == "BYTE_COLOR"
+    mesh.color_attributes.render_color_index = render_index
+    return converted
+
+
 def apply_fillets(obj, edges, material_index=-1, segments=None):
     """Weld `obj`'s mesh, weight its annotated edges and add the Bevel modifier.
 
@@ -158,6 +185,7 @@ def apply_fillets(obj, edges, material_index=-1, segments=None):
     # Blender's importer keeps the file's split normals and sharp flags; the
     # fillets need smooth shading with hardened normals instead, and the
     # file's other creases are marked sharp again after the weld.
+    float_colours(mesh)
     sides = split_normal_sides(mesh)
     for name in ("custom_normal", "sharp_edge", "sharp_face"):
         if name in mesh.attributes:
