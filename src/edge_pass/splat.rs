@@ -1612,7 +1612,9 @@ pub fn render_edges(
         mitres,
         corners,
     } = trims_and_corners(&scene.edges, scene.extent);
-    progress.set_length(scene.edges.len() as u64);
+    // One step per edge and per corner patch: with one edge break
+    // everywhere, the patches can take most of the pass.
+    progress.set_length((scene.edges.len() + corners.len()) as u64);
     let occluders = CutAway::new(scene, bvh);
     let per_edge: Vec<Vec<Splat>> = scene
         .edges
@@ -1632,12 +1634,16 @@ pub fn render_edges(
             s
         })
         .collect();
+    if !corners.is_empty() {
+        progress.set_prefix("corners");
+    }
     let per_corner: Vec<Vec<Splat>> = corners
         .par_iter()
         .map(|c| {
             let (material, emission) = super::corner::corner_material(scene, prepared, c);
             let mut s = super::corner::draw_corner(scene, &occluders, faces, &material, c);
             glow(&mut s, emission);
+            progress.inc(1);
             s
         })
         .collect();

@@ -183,7 +183,7 @@ fn progress_bar(quiet: bool, label: &'static str) -> indicatif::ProgressBar {
     }
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix:>6} [{bar:32}] {pos}/{len} {elapsed}")
+        indicatif::ProgressStyle::with_template("{prefix:>7} [{bar:32}] {pos}/{len} {elapsed}")
             .expect("valid template")
             .progress_chars("=> "),
     );
