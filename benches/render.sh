@@ -19,6 +19,7 @@
 #     close to that reference; its time there against ours.
 #
 # Rows go to benches/render_results.csv. Usage: bash benches/render.sh [A|B|C]...
+# (EDGEFLUX_BENCH_SCENES="a b" limits C to those comparison scenes.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tests/tools/env.sh
@@ -102,7 +103,18 @@ import json, math, os, subprocess, sys
 bin, work, csv, date, machine = sys.argv[1:6]
 py = os.environ["EDGEFLUX_BPY_PYTHON"]
 scenes = json.load(open("fixtures/comparison/scenes.json"))["scenes"]
+# Every committed reference, also one outside scenes.json (textured_plastic,
+# whose edge noise is over the suite's bound): its scene and size from its
+# reference.json.
+refs = "fixtures/comparison/references"
+for d in sorted(os.listdir(refs)):
+    if d not in scenes and os.path.isfile(f"{refs}/{d}/reference.json"):
+        r = json.load(open(f"{refs}/{d}/reference.json"))
+        scenes[d] = {"scene": r["scene"], "width": r["width"], "height": r["height"]}
+only = os.environ.get("EDGEFLUX_BENCH_SCENES", "").split()
 for name, cfg in scenes.items():
+    if only and name not in only:
+        continue
     w, h = str(cfg["width"]), str(cfg["height"])
     glb = f"fixtures/comparison/{cfg['scene']}"
     ref = f"fixtures/comparison/references/{name}"
