@@ -983,6 +983,10 @@ fn draw_edge<'a>(
         // slice's centre point projects onto it, as the Bevel modifier
         // gives each profile vertex the UV of its projection onto the face
         // of its side (measured on the bevelled cube of textured_plastic).
+        // Only the profile's middle vertex keeps the sharp corner's UV, a
+        // bend over the middle 1/segments of the sweep that the continuous
+        // fillet does not have; the README's comparison notes measure it
+        // on coloured_metal.
         slice_materials.clear();
         slice_emission.clear();
         if let Some((m, factors_prepared, factors)) = textured {
