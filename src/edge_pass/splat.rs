@@ -1616,8 +1616,9 @@ pub fn render_edges(
         mitres,
         corners,
     } = trims_and_corners(&scene.edges, scene.extent);
-    // One step per edge and per corner patch: with one edge break
-    // everywhere, the patches can take most of the pass.
+    // One step per edge and per corner patch: where most vertices get a
+    // patch, the patches can take most of the pass (75% of its
+    // instructions on the 34k assembly with a 0.005 radius).
     progress.set_length((scene.edges.len() + corners.len()) as u64);
     let occluders = CutAway::new(scene, bvh);
     let per_edge: Vec<Vec<Splat>> = scene
