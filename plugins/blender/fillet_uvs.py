@@ -4,14 +4,18 @@ its projection onto the face of its side.
 
     PYTHON plugins/blender/fillet_uvs.py SCENE.glb
 
-The scene is imported and bevelled as reference.py does it. Before the
+The scene is imported and bevelled as reference.py does it, which since
+2026-12-25 gives every strip corner that projection itself
+(fillets.project_strip_attributes): the Bevel modifier gives it to every
+profile vertex but the middle one, which keeps the sharp corner's UV. Before the
 bevel, every triangle of every mesh is kept with its plane and its UVs
 (the active UV map). After it, every face corner of a fillet polygon is
 checked against the projections of its vertex onto the original triangles
 within the largest fillet radius of it: it matches when one of them gives
-its UV within 1e-5. Prints, per object, the corners that match, and for
-the others how many lie nearest two faces of different planes at once (a
-profile's middle vertex, which keeps the sharp corner's UV) and how far
+its UV within 1e-5. Prints, per object and separately for the strips
+(quads along an edge) and the corner patches (which keep the modifier's
+UVs), the corners that match, and for the others how many lie nearest two
+faces of different planes at once (a profile's middle vertex) and how far
 off their UVs are.
 """
 import os
@@ -54,6 +58,16 @@ def projected_uvs(p, corners, uvs):
     return dist, uv, np.stack([wa, wb, wc], 1)
 
 
+def is_strip(pts):
+    """A fillet strip is a quad with two long sides along its edge, at least
+    four times the other two (the harness's rule, fillets.bake_exact_fillets);
+    the rest of a fillet's faces are corner patches."""
+    if len(pts) != 4:
+        return False
+    lengths = np.sort(np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1))
+    return lengths[2] >= 4.0 * lengths[1]
+
+
 def main(argv):
     if len(argv) != 1:
         print(__doc__, file=sys.stderr)
@@ -81,37 +95,40 @@ def main(argv):
         plane_normals /= np.linalg.norm(plane_normals, axis=1)[:, None]
         mesh, slot = obj.data, slots[obj.name]
         uv = mesh.uv_layers.active.data
-        matched, middle, other, off = 0, 0, 0, []
+        tally = {kind: {"matched": 0, "middle": 0, "other": 0, "off": []} for kind in ("strips", "patches")}
         for poly in mesh.polygons:
             if poly.material_index != slot:
                 continue
+            pts = np.array([mesh.vertices[mesh.loops[li].vertex_index].co[:] for li in poly.loop_indices])
+            t = tally["strips" if is_strip(pts) else "patches"]
             for li in poly.loop_indices:
                 p = np.array(mesh.vertices[mesh.loops[li].vertex_index].co[:])
                 dist, proj, w = projected_uvs(p, corners, uvs)
                 near = (dist <= 1.05 * r_max) & (w.min(1) >= -1e-3)
                 if not near.any():
-                    other += 1
+                    t["other"] += 1
                     continue
                 miss = np.linalg.norm(proj[near] - np.array(uv[li].uv[:]), axis=1)
                 if miss.min() <= MATCH:
-                    matched += 1
+                    t["matched"] += 1
                     continue
-                off.append(miss.min())
+                t["off"].append(miss.min())
                 # Two faces of different planes both nearest?
                 d, normals = dist[near], plane_normals[near]
                 nearest = normals[d <= d.min() + 1e-3 * r_max]
                 if (np.abs(nearest @ nearest[0]) < 0.999).any():
-                    middle += 1
+                    t["middle"] += 1
                 else:
-                    other += 1
-        total = matched + middle + other
-        print(f"{obj.name}: {total} fillet face corners; {matched} take the UV of their "
-              f"projection onto a face; {middle} others lie nearest two faces' planes at once "
-              f"(a profile's middle vertex), {other} elsewhere")
-        if off:
-            off = np.array(off)
-            print(f"  UV off the nearest projection: min {off.min():.3g}, median "
-                  f"{np.median(off):.3g}, max {off.max():.3g}")
+                    t["other"] += 1
+        for kind, t in tally.items():
+            total = t["matched"] + t["middle"] + t["other"]
+            print(f"{obj.name}, {kind}: {total} fillet face corners; {t['matched']} take the UV of their "
+                  f"projection onto a face; {t['middle']} others lie nearest two faces' planes at once "
+                  f"(a profile's middle vertex), {t['other']} elsewhere")
+            if t["off"]:
+                off = np.array(t["off"])
+                print(f"  UV off the nearest projection: min {off.min():.3g}, median "
+                      f"{np.median(off):.3g}, max {off.max():.3g}")
     return 0
 
 

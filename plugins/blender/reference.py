@@ -79,14 +79,17 @@ def apply_all_fillets(edges_by_mesh):
             originals[obj.name] = list(obj.data.materials)
             slots[obj.name] = render.add_fillet_slot(obj)
             shading = fillets.shading_normals(obj.data, edges)
+            surface = fillets.surface_attributes(obj.data)
             info = fillets.apply_fillets(obj, edges, material_index=slots[obj.name])
-            corners, moved, worst = fillets.bake_exact_fillets(obj, edges, shading, slots[obj.name])
+            corners, moved, worst, projected = fillets.bake_exact_fillets(obj, edges, shading, slots[obj.name],
+                                                                          surface)
             # Every fillet is now an exact arc: none is approximate.
             info["profile_approximate"] = info["approximate"]
             info["approximate"] = []
             info["exact_normal_corners"] = corners
             info["arc_vertices_moved"] = moved
             info["arc_largest_move_relative"] = worst
+            info["projected_attribute_corners"] = projected
             error, measured = fillets.measure_radius(obj, edges, slots[obj.name], all_edges=True)
             info["radius_relative_error"] = error
             info["radius_edges_measured"] = measured

@@ -160,8 +160,9 @@ def exclusion_mask(ref_dir):
     return mask
 
 
-def noise_of(a_dir, b_dir):
-    """Noise of one render, estimated from two with different seeds: the
+def noise_of(a_dir, b_dir, layers=LAYERS):
+    """Noise of one render (of each of `layers`), estimated from two with
+    different seeds: the
     metrics of their difference divided by √2 (independent noise adds in
     quadrature), over the covered pixels outside the exclusion mask (for
     the fillet layers; the face layer over all its covered pixels). Also
@@ -169,7 +170,7 @@ def noise_of(a_dir, b_dir):
     squared pixel differences."""
     exclude = exclusion_mask(a_dir)
     out = {}
-    for layer in LAYERS:
+    for layer in layers:
         a = metrics.read_exr_rgb(os.path.join(a_dir, f"{layer}.exr"))
         b = metrics.read_exr_rgb(os.path.join(b_dir, f"{layer}.exr"))
         cov = metrics.covered(0.5 * (a + b))

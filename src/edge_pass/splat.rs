@@ -980,13 +980,13 @@ fn draw_edge<'a>(
         lit.clear();
         // A textured fillet's material at t, per slice: on the slice's
         // side of the sweep's middle, that face's texture where the
-        // slice's centre point projects onto it, as the Bevel modifier
-        // gives each profile vertex the UV of its projection onto the face
-        // of its side (measured on the bevelled cube of textured_plastic).
-        // Only the profile's middle vertex keeps the sharp corner's UV, a
+        // slice's centre point projects onto it. The Bevel modifier gives
+        // each profile vertex the UV of its projection onto the face of
+        // its side but the middle one, which keeps the sharp corner's (a
         // bend over the middle 1/segments of the sweep that the continuous
-        // fillet does not have; the README's comparison notes measure it
-        // on coloured_metal.
+        // fillet does not have); the Cycles harness projects that one too
+        // (`fillets.project_strip_attributes`, measured in the README's
+        // comparison notes on coloured_metal).
         slice_materials.clear();
         slice_emission.clear();
         if let Some((m, factors_prepared, factors)) = textured {

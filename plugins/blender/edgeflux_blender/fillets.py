@@ -359,6 +359,136 @@ def shading_normals(mesh, edges):
     return out
 
 
+def surface_attributes(mesh):
+    """The imported mesh's triangles with the surface attributes of their
+    corners, read before `apply_fillets` welds and bevels it: a dict with
+    "corners" (T, 3, 3) positions, "normals" (T, 3) unit plane normals
+    and "values", {(kind, name): (T, 3, width)} for every UV map ("uv")
+    and every face-corner or vertex colour attribute ("colour"), the
+    colours as linear floats. `project_strip_attributes` gives the fillet
+    strips these values from them."""
+    mesh.calc_loop_triangles()
+    n_tris = len(mesh.loop_triangles)
+    loops = np.zeros(n_tris * 3, np.int64)
+    mesh.loop_triangles.foreach_get("loops", loops)
+    loops = loops.reshape(-1, 3)
+    _, vert_index, co = corner_normals_and_positions(mesh)
+    corners = co[vert_index[loops]]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    values = {}
+    for uv in mesh.uv_layers:
+        data = np.zeros(len(uv.data) * 2)
+        uv.data.foreach_get("uv", data)
+        values[("uv", uv.name)] = data.reshape(-1, 2)[loops]
+    for attr in mesh.color_attributes:
+        data = np.zeros(len(attr.data) * 4)
+        attr.data.foreach_get("color", data)
+        data = data.reshape(-1, 4)
+        values[("colour", attr.name)] = data[loops] if attr.domain == "CORNER" else data[vert_index[loops]]
+    return {"corners": corners, "normals": normals, "values": values}
+
+
+def _side_faces(surface, edges, reach):
+    """For each annotated edge and side, the index of the original triangle
+    on that side (one with corners at both of the edge's ends, its plane
+    nearest the side's annotated normal, whichever way it is wound), or -1."""
+    corners = surface["corners"].reshape(-1, 3)
+    tree = kdtree.KDTree(len(corners))
+    for i, p in enumerate(corners):
+        tree.insert(Vector(p), i)
+    tree.balance()
+    ends = (gltf_to_blender(edges.p0), gltf_to_blender(edges.p1))
+    sides = (gltf_to_blender(edges.normal_a), gltf_to_blender(edges.normal_b))
+    out = np.full((len(edges), 2), -1, np.int64)
+    for k in range(len(edges)):
+        at = [{i // 3 for _, i, _ in tree.find_range(Vector(end[k]), reach)} for end in ends]
+        both = np.array(sorted(at[0] & at[1]), np.int64)
+        if len(both) == 0:
+            continue
+        for side in range(2):
+            facing = np.abs(surface["normals"][both] @ sides[side][k])
+            out[k, side] = both[int(np.argmax(facing))]
+    return out
+
+
+def _barycentric(q, a, b, c):
+    """Barycentric coordinates (rows) of points q projected onto the plane
+    of triangle (a, b, c)."""
+    n = np.cross(b - a, c - a)
+    area2 = float(n @ n)
+    q = q - ((q - a) @ n / area2)[:, None] * n
+    wa = np.cross(c - b, q - b) @ n / area2
+    wb = np.cross(a - c, q - c) @ n / area2
+    return np.stack([wa, wb, 1.0 - wa - wb], 1)
+
+
+def project_strip_attributes(mesh, strips, edges, surface):
+    """Give every corner of every fillet strip the UVs and colours of its
+    projection onto the original face of its side: those of the triangle
+    of that face (its side's triangle, or one in its plane) that the
+    projection falls in, extrapolated from the side's triangle where it
+    falls in none.
+
+    The Bevel modifier does this for every profile vertex but the middle
+    one, which keeps the sharp corner's values (measured with
+    plugins/blender/fillet_uvs.py): over the middle 1/segments of the sweep
+    the fillet's texture then bends towards the crease, which a continuous
+    fillet does not do. `strips` lists (loops, edge, side), side 0 or 1
+    being the face the strip lies nearer. Corner patches keep the
+    modifier's values. Returns how many corners were set."""
+    if not surface["values"] or not strips:
+        return 0
+    faces = _side_faces(surface, edges, max(10.0 * edges.weld_tolerance, 1e-7))
+    tri_corners, tri_normals = surface["corners"], surface["normals"]
+    extent = float(np.ptp(tri_corners.reshape(-1, 3), axis=0).max()) or 1.0
+    vert_index = np.zeros(len(mesh.loops), np.int64)
+    mesh.loops.foreach_get("vertex_index", vert_index)
+    co = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    targets = []
+    for (kind, name), tri_values in surface["values"].items():
+        if kind == "uv":
+            layer = mesh.uv_layers.get(name)
+            prop, width, domain = "uv", 2, "CORNER"
+        else:
+            layer = mesh.color_attributes.get(name)
+            prop, width, domain = "color", 4, getattr(layer, "domain", None)
+        if layer is None or domain != "CORNER":
+            continue  # a vertex colour cannot differ between the two sides
+        data = np.zeros(len(layer.data) * width)
+        layer.data.foreach_get(prop, data)
+        targets.append((layer, prop, data.reshape(-1, width), tri_values))
+    # The triangles of each side's face: in its triangle's plane (normals
+    # within 1e-6 in cosine, corners within 1e-6 of the mesh's size of it).
+    coplanar = {}
+    for tri in np.unique(faces[faces >= 0]):
+        n, a = tri_normals[tri], tri_corners[tri, 0]
+        off = np.abs((tri_corners - a) @ n).max(axis=1)
+        coplanar[tri] = np.nonzero((tri_normals @ n > 1.0 - 1e-6) & (off <= 1e-6 * extent))[0]
+    count = 0
+    for loops, k, side in strips:
+        tri = faces[k, side]
+        if tri < 0:
+            continue
+        q = co[vert_index[loops]]
+        own = _barycentric(q, *tri_corners[tri])
+        best_tri = np.full(len(q), tri)
+        best_w, best_min = own, own.min(axis=1)
+        for other in coplanar[tri]:
+            w = _barycentric(q, *tri_corners[other])
+            inside = w.min(axis=1)
+            better = inside > np.maximum(best_min, -1e-9)
+            best_tri[better], best_w[better], best_min[better] = other, w[better], inside[better]
+        for _, _, data, tri_values in targets:
+            data[loops] = np.einsum("ij,ijk->ik", best_w, tri_values[best_tri])
+        count += len(loops)
+    for layer, prop, data, _ in targets:
+        layer.data.foreach_set(prop, data.ravel())
+    return count
+
+
 def _winding_normal(points):
     """The normal of a polygon (rows, in order) along its winding: Newell's
     sum of the cross products of consecutive corners."""
@@ -375,7 +505,7 @@ def _slerp_sweep(n_a, n_b, u):
     return np.cos(a) * n_a + np.sin(a) * w
 
 
-def bake_exact_fillets(obj, edges, shading, material_index):
+def bake_exact_fillets(obj, edges, shading, material_index, surface=None):
     """Apply the Bevel modifier and make every fillet an exact circular arc
     with exact normals.
 
@@ -400,8 +530,13 @@ def bake_exact_fillets(obj, edges, shading, material_index):
     end (the sphere's centre at a cube corner). Other faces keep the
     modifier's normals.
 
+    UVs and colours: with `surface` (`surface_attributes` of the mesh as
+    imported), every strip corner takes those of its projection onto the
+    face of its side (`project_strip_attributes`).
+
     Returns (fillet corners given normals, strip vertices moved onto the
-    arc, largest move as a fraction of r)."""
+    arc, largest move as a fraction of r, strip corners given the UVs and
+    colours of their projections)."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     evaluated = obj.evaluated_get(depsgraph)
     baked = bpy.data.meshes.new_from_object(evaluated, preserve_all_data_layers=True, depsgraph=depsgraph)
@@ -532,6 +667,7 @@ def bake_exact_fillets(obj, edges, shading, material_index):
     mesh.update()
 
     set_count = 0
+    strip_sides = []
     for loops, k, strip in owner:
         pts = co[vert_index[loops]]
         t, radial = along_and_distance(k, pts, span.get(k, (0.0, 1.0)))
@@ -549,6 +685,10 @@ def bake_exact_fillets(obj, edges, shading, material_index):
             sa /= np.maximum(np.linalg.norm(sa, axis=1, keepdims=True), 1e-12)
             sb /= np.maximum(np.linalg.norm(sb, axis=1, keepdims=True), 1e-12)
             normals[loops] = _slerp_sweep(sa, sb, u)
+            # The face the strip lies nearer: a profile of an even number of
+            # segments has a vertex at u = 1/2, which each side's strips
+            # then take as their own.
+            strip_sides.append((loops, k, int(float(np.mean(u)) > 0.5)))
         else:
             normals[loops] = g
         # Cycles turns a face's shading normal with its geometric one when a
@@ -558,5 +698,6 @@ def bake_exact_fillets(obj, edges, shading, material_index):
         # as edgeflux's renderer turns the shading normals to its faces.
         normals[loops] *= np.where(normals[loops] @ _winding_normal(pts) < 0.0, -1.0, 1.0)[:, None]
         set_count += len(loops)
+    projected = project_strip_attributes(mesh, strip_sides, edges, surface) if surface else 0
     mesh.normals_split_custom_set([tuple(n) for n in normals])
-    return set_count, moved, worst
+    return set_count, moved, worst, projected
