@@ -390,25 +390,39 @@ def surface_attributes(mesh):
 
 
 def _side_faces(surface, edges, reach):
-    """For each annotated edge and side, the index of the original triangle
-    on that side (one with corners at both of the edge's ends, its plane
-    nearest the side's annotated normal, whichever way it is wound), or -1."""
-    corners = surface["corners"].reshape(-1, 3)
-    tree = kdtree.KDTree(len(corners))
-    for i, p in enumerate(corners):
+    """For each annotated edge and side, the original triangles of that
+    side's face near the edge: first the side's own triangle (one with
+    corners at both of the edge's ends, its plane nearest the side's
+    annotated normal, whichever way it is wound), then the others in its
+    plane with a corner at either end (normals within 1e-6 in cosine,
+    corners within 1e-6 of the mesh's size of the plane): a strip's corners
+    lie within a fillet's width of an end. A list of index arrays per edge
+    and side, empty where no triangle has both ends."""
+    corners, normals = surface["corners"], surface["normals"]
+    flat = corners.reshape(-1, 3)
+    extent = float(np.ptp(flat, axis=0).max()) if len(flat) else 1.0
+    tree = kdtree.KDTree(len(flat))
+    for i, p in enumerate(flat):
         tree.insert(Vector(p), i)
     tree.balance()
     ends = (gltf_to_blender(edges.p0), gltf_to_blender(edges.p1))
     sides = (gltf_to_blender(edges.normal_a), gltf_to_blender(edges.normal_b))
-    out = np.full((len(edges), 2), -1, np.int64)
+    out = []
     for k in range(len(edges)):
         at = [{i // 3 for _, i, _ in tree.find_range(Vector(end[k]), reach)} for end in ends]
         both = np.array(sorted(at[0] & at[1]), np.int64)
-        if len(both) == 0:
-            continue
+        either = np.array(sorted(at[0] | at[1]), np.int64)
+        per_side = []
         for side in range(2):
-            facing = np.abs(surface["normals"][both] @ sides[side][k])
-            out[k, side] = both[int(np.argmax(facing))]
+            if len(both) == 0:
+                per_side.append(np.zeros(0, np.int64))
+                continue
+            own = both[int(np.argmax(np.abs(normals[both] @ sides[side][k])))]
+            n, a = normals[own], corners[own, 0]
+            off = np.abs((corners[either] - a) @ n).max(axis=1)
+            same = either[(normals[either] @ n > 1.0 - 1e-6) & (off <= 1e-6 * extent) & (either != own)]
+            per_side.append(np.concatenate([[own], same]))
+        out.append(per_side)
     return out
 
 
@@ -426,9 +440,9 @@ def _barycentric(q, a, b, c):
 def project_strip_attributes(mesh, strips, edges, surface):
     """Give every corner of every fillet strip the UVs and colours of its
     projection onto the original face of its side: those of the triangle
-    of that face (its side's triangle, or one in its plane) that the
-    projection falls in, extrapolated from the side's triangle where it
-    falls in none.
+    of that face that the projection falls in (the side's triangle, or one
+    in its plane at either end of the edge, `_side_faces`), extrapolated
+    from the side's triangle where it falls in none.
 
     The Bevel modifier does this for every profile vertex but the middle
     one, which keeps the sharp corner's values (measured with
@@ -440,8 +454,7 @@ def project_strip_attributes(mesh, strips, edges, surface):
     if not surface["values"] or not strips:
         return 0
     faces = _side_faces(surface, edges, max(10.0 * edges.weld_tolerance, 1e-7))
-    tri_corners, tri_normals = surface["corners"], surface["normals"]
-    extent = float(np.ptp(tri_corners.reshape(-1, 3), axis=0).max()) or 1.0
+    tri_corners = surface["corners"]
     vert_index = np.zeros(len(mesh.loops), np.int64)
     mesh.loops.foreach_get("vertex_index", vert_index)
     co = np.zeros(len(mesh.vertices) * 3)
@@ -460,23 +473,17 @@ def project_strip_attributes(mesh, strips, edges, surface):
         data = np.zeros(len(layer.data) * width)
         layer.data.foreach_get(prop, data)
         targets.append((layer, prop, data.reshape(-1, width), tri_values))
-    # The triangles of each side's face: in its triangle's plane (normals
-    # within 1e-6 in cosine, corners within 1e-6 of the mesh's size of it).
-    coplanar = {}
-    for tri in np.unique(faces[faces >= 0]):
-        n, a = tri_normals[tri], tri_corners[tri, 0]
-        off = np.abs((tri_corners - a) @ n).max(axis=1)
-        coplanar[tri] = np.nonzero((tri_normals @ n > 1.0 - 1e-6) & (off <= 1e-6 * extent))[0]
     count = 0
     for loops, k, side in strips:
-        tri = faces[k, side]
-        if tri < 0:
+        candidates = faces[k][side]
+        if len(candidates) == 0:
             continue
+        tri = candidates[0]
         q = co[vert_index[loops]]
         own = _barycentric(q, *tri_corners[tri])
         best_tri = np.full(len(q), tri)
         best_w, best_min = own, own.min(axis=1)
-        for other in coplanar[tri]:
+        for other in candidates[1:]:
             w = _barycentric(q, *tri_corners[other])
             inside = w.min(axis=1)
             better = inside > np.maximum(best_min, -1e-9)
