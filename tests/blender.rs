@@ -82,6 +82,35 @@ fn reference_harness_checks_itself() {
     assert!(out.status.success(), "{}", show(&out));
 }
 
+/// The harness gives every fillet strip corner the UV of its projection
+/// onto the face of its side, the edge pass's model
+/// (`fillets.project_strip_attributes`; the Bevel modifier alone leaves the
+/// profile's middle vertex at the sharp corner's UV, 48 of coloured_metal's
+/// 1,536 strip corners), within fillet_uvs.py's 1e-5 in UV. Corner patches
+/// keep the modifier's UVs and are only counted.
+#[test]
+fn reference_fillet_strips_take_their_projections_uvs() {
+    let Some(python) = bpy_python() else {
+        return skip_or_fail("bpy (EDGEFLUX_BPY_PYTHON)");
+    };
+    for scene in ["coloured_metal", "textured_plastic"] {
+        let out = Command::new(&python)
+            .arg(root().join("plugins/blender/fillet_uvs.py"))
+            .arg(fixture(&format!("comparison/{scene}.glb")))
+            .output()
+            .expect("run fillet_uvs.py");
+        assert!(out.status.success(), "{}", show(&out));
+        let report = result_line(&out);
+        let strips = &report[scene]["strips"];
+        let matched = strips["matched"].as_u64().unwrap();
+        let missed = strips["middle"].as_u64().unwrap() + strips["other"].as_u64().unwrap();
+        assert!(
+            matched > 0 && missed == 0,
+            "{scene}: strip corners off their projection's UV: {strips}"
+        );
+    }
+}
+
 /// reference.py refuses a scene without an annotation, naming it.
 #[test]
 fn reference_renderer_needs_an_annotation() {

@@ -16,8 +16,10 @@ its UV within 1e-5. Prints, per object and separately for the strips
 (quads along an edge) and the corner patches (which keep the modifier's
 UVs), the corners that match, and for the others how many lie nearest two
 faces of different planes at once (a profile's middle vertex) and how far
-off their UVs are.
+off their UVs are. The last line, "EDGEFLUX-JSON {...}", has the counts per
+object.
 """
+import json
 import os
 import sys
 
@@ -85,7 +87,7 @@ def main(argv):
         return 2
     r_max = max(float(e.radius.max()) for e in edges_by_mesh if len(e))
     placements, _, slots, _ = reference.apply_all_fillets(edges_by_mesh)
-    seen = set()
+    seen, report = set(), {}
     for obj, _ in placements:
         if obj.name in seen or obj.name not in before:
             continue
@@ -120,6 +122,7 @@ def main(argv):
                     t["middle"] += 1
                 else:
                     t["other"] += 1
+        report[obj.name] = {kind: {k: t[k] for k in ("matched", "middle", "other")} for kind, t in tally.items()}
         for kind, t in tally.items():
             total = t["matched"] + t["middle"] + t["other"]
             print(f"{obj.name}, {kind}: {total} fillet face corners; {t['matched']} take the UV of their "
@@ -129,6 +132,7 @@ def main(argv):
                 off = np.array(t["off"])
                 print(f"  UV off the nearest projection: min {off.min():.3g}, median "
                       f"{np.median(off):.3g}, max {off.max():.3g}")
+    print("EDGEFLUX-JSON " + json.dumps(report, sort_keys=True))
     return 0
 
 
