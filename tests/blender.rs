@@ -86,28 +86,83 @@ fn reference_harness_checks_itself() {
 /// onto the face of its side, the edge pass's model
 /// (`fillets.project_strip_attributes`; the Bevel modifier alone leaves the
 /// profile's middle vertex at the sharp corner's UV, 48 of coloured_metal's
-/// 1,536 strip corners), within fillet_uvs.py's 1e-5 in UV. Corner patches
-/// keep the modifier's UVs and are only counted.
+/// 1,536 strip corners), within fillet_uvs.py's 1e-5 in UV. On the two
+/// textured comparison cubes, and on generated textured parts with
+/// concave, 60° and 90° edges and faces of many triangles: an L-bracket, a
+/// hex prism and a plate with a boss and a pocket (the harness before this
+/// check left 72 strip corners off on the bracket and 648 on the hex, where
+/// it moves the modifier's elliptic profiles onto exact arcs). Corner
+/// patches keep the modifier's UVs and are only counted.
 #[test]
 fn reference_fillet_strips_take_their_projections_uvs() {
+    use edgeflux::parts::scene::{
+        box_projection_uvs, png_rgb, write_scene, SceneSpec, TextureSpec,
+    };
     let Some(python) = bpy_python() else {
         return skip_or_fail("bpy (EDGEFLUX_BPY_PYTHON)");
     };
-    for scene in ["coloured_metal", "textured_plastic"] {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scenes: Vec<(String, PathBuf)> = ["coloured_metal", "textured_plastic"]
+        .iter()
+        .map(|s| (s.to_string(), fixture(&format!("comparison/{s}.glb"))))
+        .collect();
+    let parts = [
+        ("bracket", edgeflux::parts::l_bracket(1.2, 1.0, 0.25, 0.8)),
+        ("hex", edgeflux::parts::hex_prism(1.0, 0.6)),
+        (
+            "boss_and_pocket",
+            edgeflux::parts::boss_and_pocket_scene().mesh,
+        ),
+    ];
+    for (name, mesh) in parts {
+        let mut spec = SceneSpec::new(name, mesh);
+        spec.textures = Some(TextureSpec {
+            uvs: box_projection_uvs(&spec.mesh, 1.5),
+            base_color: Some(png_rgb(8, 8, |x, y| {
+                [40 + 25 * x as u8, 200 - 20 * y as u8, 90]
+            })),
+            metallic_roughness: None,
+        });
+        let plain = dir.path().join(format!("{name}.glb"));
+        write_scene(&spec, &plain).unwrap();
+        let annotated = dir.path().join(format!("{name}.annotated.glb"));
+        let options = edgeflux::AnnotateOptions {
+            radius: edgeflux::RadiusSpec::Absolute(0.03),
+            ..Default::default()
+        };
+        edgeflux::annotate_file(
+            &plain,
+            &annotated,
+            &edgeflux::ReadOptions::default(),
+            &options,
+            &Default::default(),
+        )
+        .unwrap();
+        scenes.push((name.to_string(), annotated));
+    }
+    for (scene, path) in scenes {
         let out = Command::new(&python)
             .arg(root().join("plugins/blender/fillet_uvs.py"))
-            .arg(fixture(&format!("comparison/{scene}.glb")))
+            .arg(&path)
             .output()
             .expect("run fillet_uvs.py");
-        assert!(out.status.success(), "{}", show(&out));
+        assert!(out.status.success(), "{scene}: {}", show(&out));
         let report = result_line(&out);
-        let strips = &report[scene]["strips"];
-        let matched = strips["matched"].as_u64().unwrap();
-        let missed = strips["middle"].as_u64().unwrap() + strips["other"].as_u64().unwrap();
-        assert!(
-            matched > 0 && missed == 0,
-            "{scene}: strip corners off their projection's UV: {strips}"
-        );
+        let objects = report.as_object().unwrap();
+        assert!(!objects.is_empty(), "{scene}: no textured object");
+        for (object, counts) in objects {
+            let strips = &counts["strips"];
+            let matched = strips["matched"].as_u64().unwrap();
+            let missed = strips["middle"].as_u64().unwrap() + strips["other"].as_u64().unwrap();
+            eprintln!(
+                "{scene} {object}: strips {strips}, patches {}",
+                counts["patches"]
+            );
+            assert!(
+                matched > 0 && missed == 0,
+                "{scene} {object}: strip corners off their projection's UV: {strips}"
+            );
+        }
     }
 }
 

@@ -60,14 +60,21 @@ def projected_uvs(p, corners, uvs):
     return dist, uv, np.stack([wa, wb, wc], 1)
 
 
-def is_strip(pts):
-    """A fillet strip is a quad with two long sides along its edge, at least
-    four times the other two (the harness's rule, fillets.bake_exact_fillets);
-    the rest of a fillet's faces are corner patches."""
+def is_strip(pts, directions):
+    """A fillet strip is a quad with two sides along its edge (within
+    0.999 in cosine of one of the annotated edges' `directions`, unit
+    rows), at least four times longer than the other two: the harness's
+    rule (fillets.bake_exact_fillets), there with the edge the face belongs
+    to. The rest of a fillet's faces are corner patches."""
     if len(pts) != 4:
         return False
-    lengths = np.sort(np.linalg.norm(np.roll(pts, -1, axis=0) - pts, axis=1))
-    return lengths[2] >= 4.0 * lengths[1]
+    sides = np.roll(pts, -1, axis=0) - pts
+    lengths = np.linalg.norm(sides, axis=1)
+    order = np.argsort(lengths)
+    if lengths[order[2]] < 4.0 * lengths[order[1]]:
+        return False
+    long_sides = sides[order[2:]] / lengths[order[2:], None]
+    return bool((np.abs(long_sides @ directions.T) >= 0.999).any(axis=1).all())
 
 
 def main(argv):
@@ -86,6 +93,8 @@ def main(argv):
         print(f"{scene_path}: no mesh has a UV map", file=sys.stderr)
         return 2
     r_max = max(float(e.radius.max()) for e in edges_by_mesh if len(e))
+    directions = np.concatenate([ann.gltf_to_blender(e.p1) - ann.gltf_to_blender(e.p0) for e in edges_by_mesh])
+    directions /= np.maximum(np.linalg.norm(directions, axis=1, keepdims=True), 1e-30)
     placements, _, slots, _ = reference.apply_all_fillets(edges_by_mesh)
     seen, report = set(), {}
     for obj, _ in placements:
@@ -102,7 +111,7 @@ def main(argv):
             if poly.material_index != slot:
                 continue
             pts = np.array([mesh.vertices[mesh.loops[li].vertex_index].co[:] for li in poly.loop_indices])
-            t = tally["strips" if is_strip(pts) else "patches"]
+            t = tally["strips" if is_strip(pts, directions) else "patches"]
             for li in poly.loop_indices:
                 p = np.array(mesh.vertices[mesh.loops[li].vertex_index].co[:])
                 dist, proj, w = projected_uvs(p, corners, uvs)
