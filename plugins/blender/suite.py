@@ -162,12 +162,11 @@ def exclusion_mask(ref_dir):
 
 def noise_of(a_dir, b_dir, layers=LAYERS):
     """Noise of one render (of each of `layers`), estimated from two with
-    different seeds: the
-    metrics of their difference divided by √2 (independent noise adds in
-    quadrature), over the covered pixels outside the exclusion mask (for
-    the fillet layers; the face layer over all its covered pixels). Also
-    sigma_flux, the standard deviation of the total flux, from the sum of
-    squared pixel differences."""
+    different seeds: the metrics of their difference divided by √2
+    (independent noise adds in quadrature), over the covered pixels
+    outside the exclusion mask (for the fillet layers; the face layer over
+    all its covered pixels). Also sigma_flux, the standard deviation of the
+    total flux, from the sum of squared pixel differences."""
     exclude = exclusion_mask(a_dir)
     out = {}
     for layer in layers:
