@@ -7,9 +7,10 @@ its projection onto the face of its side.
 The scene is imported and bevelled as reference.py does it, which since
 2026-12-25 gives every strip corner that projection itself
 (fillets.project_strip_attributes): the Bevel modifier gives it to every
-profile vertex but the middle one, which keeps the sharp corner's UV. Before the
-bevel, every triangle of every mesh is kept with its plane and its UVs
-(the active UV map). After it, every face corner of a fillet polygon is
+profile vertex but the middle one, which keeps the sharp corner's UV. The
+check keeps its own projection and strip rule rather than the harness's
+code, which it checks. Before the bevel, every triangle of every mesh is
+kept with its plane and its UVs (the active UV map). After it, every face corner of a fillet polygon is
 checked against the projections of its vertex onto the original triangles
 within the largest fillet radius of it: it matches when one of them gives
 its UV within 1e-5. Prints, per object and separately for the strips
@@ -112,8 +113,7 @@ def main(argv):
                 continue
             pts = np.array([mesh.vertices[mesh.loops[li].vertex_index].co[:] for li in poly.loop_indices])
             t = tally["strips" if is_strip(pts, directions) else "patches"]
-            for li in poly.loop_indices:
-                p = np.array(mesh.vertices[mesh.loops[li].vertex_index].co[:])
+            for li, p in zip(poly.loop_indices, pts):
                 dist, proj, w = projected_uvs(p, corners, uvs)
                 near = (dist <= 1.05 * r_max) & (w.min(1) >= -1e-3)
                 if not near.any():
